@@ -1,0 +1,158 @@
+"""The hybrid system as data: domains, contact modes and transitions (Fig. 2).
+
+A :class:`ContactSequence` is an ordered list of :class:`Domain` (its node
+count and which contact points are *active*; all others are *inactive*) and,
+after each domain, a :class:`Transition` (which points strike the ground, and
+whether the legs are relabelled). The *guard* mode (Eq. 15) is derived: the
+points a transition names as striking are in guard mode at the last node of
+the domain before it. The last transition must relabel (the periodic map of
+Eq. 8). Nothing in the constraint blocks depends on a particular sequence.
+
+Impulses. A transition with a strike applies an impulse at every point that is
+in contact right after it (the struck points and those that stay in contact),
+the rigid-impact model of Westervelt & Grizzle: a point that stays in contact
+must have zero velocity after the impact too, which the struck point's impulse
+alone cannot give in general.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+ACTIVE, INACTIVE, GUARD = "active", "inactive", "guard"
+
+
+@dataclass(frozen=True)
+class Domain:
+    """One walking phase.
+
+    Parameters
+    ----------
+    name : str
+    active : tuple of str
+        Contact points in contact (Eq. 13) throughout the domain.
+    nodes : int or None
+        Collocation nodes (odd, >= 3); None takes the node count given to the NLP.
+    """
+
+    name: str
+    active: tuple
+    nodes: int | None = None
+
+
+@dataclass(frozen=True)
+class Transition:
+    """What happens at the end of a domain.
+
+    Parameters
+    ----------
+    strike : tuple of str
+        Points that touch down (guard at the domain's last node, impact map).
+        Empty: a lift-off, state continuous (Eq. 7 with no impulse).
+    relabel : bool
+        Swap the legs (the periodic map, Eq. 8).
+    label : str
+        Text for plots and summaries.
+    """
+
+    strike: tuple = ()
+    relabel: bool = False
+    label: str = ""
+
+    @property
+    def impact(self) -> bool:
+        return len(self.strike) > 0
+
+
+@dataclass(frozen=True)
+class ContactSequence:
+    domains: tuple
+    transitions: tuple
+    contact_names: tuple = field(default=("l_heel", "l_toe", "r_heel", "r_toe"))
+
+    def __post_init__(self):
+        if len(self.domains) == 0:
+            raise ValueError("sequence: needs at least one domain")
+        if len(self.domains) != len(self.transitions):
+            raise ValueError(f"sequence: {len(self.domains)} domains need {len(self.domains)} transitions, "
+                             f"got {len(self.transitions)}")
+        names = set(self.contact_names)
+        for d in self.domains:
+            for p in d.active:
+                if p not in names:
+                    raise ValueError(f"sequence: domain {d.name!r} names unknown contact point {p!r}")
+        for t in self.transitions:
+            for p in t.strike:
+                if p not in names:
+                    raise ValueError(f"sequence: transition {t.label!r} strikes unknown contact point {p!r}")
+        if not self.transitions[-1].relabel or any(t.relabel for t in self.transitions[:-1]):
+            raise ValueError("sequence: exactly the last transition must relabel the legs (Eq. 8)")
+
+    def __len__(self):
+        return len(self.domains)
+
+    def index(self, name: str) -> int:
+        return self.contact_names.index(name)
+
+    def mode(self, n: int, point: str, last_node: bool) -> str:
+        """Mode of ``point`` in domain ``n`` (guard only at the last node)."""
+        if point in self.domains[n].active:
+            return ACTIVE
+        if last_node and point in self.transitions[n].strike:
+            return GUARD
+        return INACTIVE
+
+    def next_domain(self, n: int) -> int:
+        return (n + 1) % len(self.domains)
+
+    def with_nodes(self, nodes: Sequence[int]) -> "ContactSequence":
+        if len(nodes) != len(self.domains):
+            raise ValueError(f"nodes: {len(self.domains)} domains need {len(self.domains)} node counts, got {tuple(nodes)!r}")
+        doms = tuple(Domain(d.name, tuple(d.active), int(k)) for d, k in zip(self.domains, nodes))
+        return ContactSequence(doms, self.transitions, self.contact_names)
+
+
+def heel_toe_walking() -> ContactSequence:
+    """The paper's Fig. 2 sequence, left leg = stance leg in D1.
+
+    D1 left heel + left toe; (left heel lifts) D2 left toe; (right heel strikes)
+    D3 right heel + left toe; (right toe strikes) D4 right heel + right toe +
+    left toe; (left toe lifts, relabel) back to D1.
+    """
+    return ContactSequence(
+        domains=(
+            Domain("D1", ("l_heel", "l_toe")),
+            Domain("D2", ("l_toe",)),
+            Domain("D3", ("r_heel", "l_toe")),
+            Domain("D4", ("r_heel", "r_toe", "l_toe")),
+        ),
+        transitions=(
+            Transition((), False, "left heel lift"),
+            Transition(("r_heel",), False, "right heel strike"),
+            Transition(("r_toe",), False, "right toe strike"),
+            Transition((), True, "left toe lift, relabel"),
+        ),
+    )
+
+
+def forefoot_walking() -> ContactSequence:
+    """An alternative sequence (toe strike first), to show a sequence is data.
+
+    D1 left heel + left toe; (left heel lifts) D2 left toe; (right toe strikes)
+    D3 right toe + left toe; (right heel strikes) D4 right heel + right toe +
+    left toe; (left toe lifts, relabel).
+    """
+    return ContactSequence(
+        domains=(
+            Domain("D1", ("l_heel", "l_toe")),
+            Domain("D2", ("l_toe",)),
+            Domain("D3", ("r_toe", "l_toe")),
+            Domain("D4", ("r_heel", "r_toe", "l_toe")),
+        ),
+        transitions=(
+            Transition((), False, "left heel lift"),
+            Transition(("r_toe",), False, "right toe strike"),
+            Transition(("r_heel",), False, "right heel strike"),
+            Transition((), True, "left toe lift, relabel"),
+        ),
+    )

@@ -1,0 +1,112 @@
+"""NLP settings: every value the paper leaves open, named and documented."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Sequence
+
+TRANSCRIPTIONS = ("endpoint", "literal")
+
+
+@dataclass
+class Settings:
+    """Settings of :class:`~amber_opt.nlp.GaitNLP` (all keyword arguments).
+
+    Attributes
+    ----------
+    mu : float, default 0.6
+        Coulomb friction coefficient (the paper gives none; 0.6 is a common,
+        conservative value for rubber soles on floors).
+    d_min : float, default 0.5
+        Minimum COM travel over one step (m), Eq. 8. Not given by the paper;
+        the same authors used 0.5 m in their IROS 2017 gait paper.
+    pitch_range : (float, float), default (-0.15, 0.15)
+        Torso pitch bounds (rad), the paper's flat-ground value.
+    min_duration : tuple of float, default (0.05, 0.05, 0.05, 0.0)
+        Minimum duration of each domain (s); sets the lower bound of dt_n to
+        ``max(dt_bounds[0], min_duration[n] / intervals_n)``. The paper's
+        literal bounds are ``min_duration=(0, 0, 0, 0)``, under which gaits
+        "toe roll" (D1, D3, D4 collapse to 1e-5 s).
+    dt_bounds : (float, float), default (1e-5, 0.5)
+        The paper's bounds on every time step dt_n (s).
+    transcription : str, default "endpoint"
+        Which contact rows are imposed (see :mod:`amber_opt.nlp.contact`):
+        ``"endpoint"`` (position and velocity at the ends of every
+        Hermite-Simpson interval, rows implied by other rows left free) or
+        ``"literal"`` (position and velocity at every node, as Eq. 13 reads).
+    base_x : (float, float), default (-1.0, 3.0)
+    base_z : (float, float), default (0.5, 1.1)
+        Hip position bounds (m).
+    base_speed : float, default 3.0
+        |vx|, |vz| bound of the hip (m/s).
+    pitch_rate : float, default 5.0
+        |torso pitch rate| bound (rad/s).
+    joint_speed : float or None, default None
+        |joint speed| bound (rad/s); None takes the model's (10 rad/s).
+    accel_max : float, default 200.0
+        |a| bound on every coordinate (m/s^2, rad/s^2).
+    torque_max : float or None, default None
+        |u| bound (N m); None takes the model's (71.5 N m).
+    force_max : float, default 3.0
+        Normal contact force bound, in body weights.
+    impulse_max : float, default 50.0
+        Impact impulse bound (N s), each component.
+    gamma_max : float, default 10.0
+        Bound on the contact-velocity slacks gamma where they are free (m/s).
+    travel_max : float, default 3.0
+        Upper bound of the COM travel variable d (m).
+    anchor : str, default "l_toe"
+        Contact point whose x is 0 at the first node (the paper puts the origin
+        at the trailing toe); removes the translation invariance.
+    """
+
+    mu: float = 0.6
+    d_min: float = 0.5
+    pitch_range: tuple = (-0.15, 0.15)
+    min_duration: tuple = (0.05, 0.05, 0.05, 0.0)
+    dt_bounds: tuple = (1e-5, 0.5)
+    transcription: str = "endpoint"
+    base_x: tuple = (-1.0, 3.0)
+    base_z: tuple = (0.5, 1.1)
+    base_speed: float = 3.0
+    pitch_rate: float = 5.0
+    joint_speed: float | None = None
+    accel_max: float = 200.0
+    torque_max: float | None = None
+    force_max: float = 3.0
+    impulse_max: float = 50.0
+    gamma_max: float = 10.0
+    travel_max: float = 3.0
+    anchor: str = "l_toe"
+
+    @classmethod
+    def from_kwargs(cls, **kw) -> "Settings":
+        names = {f.name for f in dataclasses.fields(cls)}
+        for k in kw:
+            if k not in names:
+                raise ValueError(f"{k}: unknown setting (known: {', '.join(sorted(names))})")
+        s = cls(**kw)
+        s.validate()
+        return s
+
+    def validate(self):
+        def pos(name):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not v > 0:
+                raise ValueError(f"{name}: must be a positive number, got {v!r}")
+        for n in ("mu", "d_min", "base_speed", "pitch_rate", "accel_max", "force_max",
+                  "impulse_max", "gamma_max", "travel_max"):
+            pos(n)
+        if self.transcription not in TRANSCRIPTIONS:
+            raise ValueError(f"transcription: expected one of {TRANSCRIPTIONS}, got {self.transcription!r}")
+        lo, hi = self.dt_bounds
+        if not (0 < lo < hi):
+            raise ValueError(f"dt_bounds: expected 0 < lo < hi, got {self.dt_bounds!r}")
+        lo, hi = self.pitch_range
+        if not lo < hi:
+            raise ValueError(f"pitch_range: expected lo < hi, got {self.pitch_range!r}")
+        if self.d_min >= self.travel_max:
+            raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
+
+    def as_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}

@@ -16,12 +16,15 @@ equality row that other rows imply exactly makes the equality Jacobian
 rank-deficient at feasible points, and IPOPT then spends its iterations on
 inertia correction. So, for an active point:
 
-* at interval midpoints (odd local node index) Phi and gamma are left free:
-  along a Hermite-Simpson interval the cubic q(t) is fixed by (q, v) at its
-  two ends, so a contact coordinate that is linear in q (a flat foot's sole
-  angle, the base) is zero at the midpoint, with zero rate, exactly when it is
-  at both ends; for a nonlinear one the midpoint rows are implied up to the
-  collocation error;
+* at interval midpoints (odd local node index) Phi and the normal gamma are
+  left free: along a Hermite-Simpson interval the cubic q(t) is fixed by
+  (q, v) at its two ends, so a contact coordinate that is linear in q (a flat
+  foot's sole angle) is zero at the midpoint, with zero rate, exactly when it
+  is zero with zero rate at both ends; for a nonlinear one the midpoint rows
+  are implied up to the collocation error. The tangential gamma stays imposed
+  at every node: there is no tangential position row, and with the tangential
+  velocity zero at the two ends only, the point could slide between them
+  (measured: 1.3 m of sliding in a converged gait before this rule);
 * at the first node of a domain, Phi is free if the point was in contact at
   the previous domain's last node (q is continuous), and gamma too if the
   transition has no impact (v is continuous);
@@ -234,10 +237,10 @@ class GaitNLP:
                     if mode == ACTIVE:
                         lb[lam[g, c]] = 0.0
                         ub[lam[g, c]] = [fmax, s.mu * fmax, s.mu * fmax]
-                        imp_phi = imp_vel = True
+                        imp_phi = imp_t = imp_n = True
                         if s.transcription == "endpoint":
                             if k % 2 == 1:
-                                imp_phi = imp_vel = False
+                                imp_phi = imp_n = False
                             if k == 0:
                                 cp = c
                                 if prev_tr.relabel:
@@ -246,8 +249,8 @@ class GaitNLP:
                                 if was in (ACTIVE, GUARD):
                                     imp_phi = False
                                     if not prev_tr.impact:
-                                        imp_vel = False
-                        self.imposed[g, c] = (imp_phi, imp_vel, imp_vel)
+                                        imp_t = imp_n = False
+                        self.imposed[g, c] = (imp_phi, imp_t, imp_n)
                     else:
                         lb[lam[g, c]] = 0.0; ub[lam[g, c]] = 0.0
                         cone_lo[g, c] = -INF

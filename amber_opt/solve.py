@@ -1,0 +1,335 @@
+"""solve_gait: one IPOPT solve of the hybrid NLP, and its result.
+
+IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
+(no second derivatives), MUMPS, adaptive barrier update, user scaling from
+:meth:`GaitNLP.scaling` (variables and rows divided by their typical sizes),
+``tol = 1e-6``.
+"""
+from __future__ import annotations
+
+import json
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .model import RobotModel, load_amber3
+from .nlp import GaitNLP
+from .terrain import Flat, Ramp, Terrain, as_terrain
+
+DEFAULT_IPOPT = dict(
+    hessian_approximation="limited-memory",
+    limited_memory_max_history=10,
+    mu_strategy="adaptive",
+    linear_solver="mumps",
+    tol=1e-6,
+    acceptable_tol=1e-4,
+    acceptable_iter=15,
+    constr_viol_tol=1e-8,
+    max_iter=3000,
+    max_wall_time=600.0,
+    print_level=0,
+)
+
+STATUS_TEXT = {
+    0: "Solve_Succeeded", 1: "Solved_To_Acceptable_Level", 2: "Infeasible_Problem_Detected",
+    3: "Search_Direction_Becomes_Too_Small", 4: "Diverging_Iterates", 5: "User_Requested_Stop",
+    6: "Feasible_Point_Found", -1: "Maximum_Iterations_Exceeded", -2: "Restoration_Failed",
+    -3: "Error_In_Step_Computation", -4: "Maximum_CpuTime_Exceeded", -5: "Maximum_WallTime_Exceeded",
+    -10: "Not_Enough_Degrees_Of_Freedom", -11: "Invalid_Problem_Definition", -12: "Invalid_Option",
+    -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
+    -102: "Insufficient_Memory", -199: "Internal_Error",
+}
+
+
+def terrain_from_repr(text: str) -> Terrain:
+    """Recreate a terrain from its repr (results and sweep stores record it)."""
+    from . import terrain as T
+    allowed = {k: getattr(T, k) for k in dir(T) if isinstance(getattr(T, k), type)}
+    return as_terrain(eval(text, {"__builtins__": {}}, allowed))  # noqa: S307 (restricted names)
+
+
+@dataclass
+class GaitResult:
+    """One solve: status, figures, trajectories (at every node, domain by domain)."""
+
+    success: bool
+    status: str
+    status_code: int
+    iterations: int
+    solve_time: float
+    max_violation: float
+    cot: float
+    step_time: float
+    step_length: float
+    speed: float
+    dt: np.ndarray
+    seed: int | None
+    terrain: Terrain
+    nodes: tuple
+    total_mass: float
+    x: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    u: np.ndarray
+    contact_forces: np.ndarray
+    domain: np.ndarray
+    settings: dict = field(default_factory=dict)
+    ipopt_options: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+    error: str | None = None
+    durations: np.ndarray | None = None
+
+    # ----------------------------------------------------------- persistence
+    _ARRAYS = ("dt", "x", "t", "q", "v", "a", "u", "contact_forces", "domain", "durations")
+
+    def save(self, path) -> Path:
+        """Write ``path`` (.npz): arrays plus a JSON header with everything else."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+        meta = {k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
+                                             "max_violation", "cot", "step_time", "step_length", "speed",
+                                             "seed", "total_mass", "settings", "ipopt_options", "stats", "error")}
+        meta["terrain"] = repr(self.terrain)
+        meta["nodes"] = list(self.nodes)
+        from . import __version__
+        meta["version"] = __version__
+        arrays = {k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path) -> "GaitResult":
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"path: no such gait file {str(path)!r}")
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in cls._ARRAYS if k in z}
+        meta.pop("version", None)
+        meta["terrain"] = terrain_from_repr(meta["terrain"])
+        meta["nodes"] = tuple(meta["nodes"])
+        return cls(**meta, **arrays)
+
+    def summary(self) -> str:
+        dt = ", ".join(f"{d:.4g}" for d in self.dt)
+        lines = [
+            f"status        {self.status} ({self.status_code}){'' if self.success else '  [NOT CONVERGED]'}",
+            f"terrain       {self.terrain!r}   nodes {tuple(self.nodes)}   seed {self.seed}",
+            f"COT           {self.cot:.4f}",
+            f"speed         {self.speed:.3f} m/s   step length {self.step_length:.3f} m   step time {self.step_time:.3f} s",
+            f"dt            [{dt}] s",
+            f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",
+            f"solve         {self.solve_time:.1f} s, {self.iterations} iterations, max violation {self.max_violation:.2e}",
+        ]
+        return "\n".join(l for l in lines if l)
+
+    def __repr__(self):
+        return (f"GaitResult(success={self.success}, status={self.status!r}, cot={self.cot:.4g}, "
+                f"speed={self.speed:.3g}, step_time={self.step_time:.3g}, terrain={self.terrain!r})")
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    return repr(o)
+
+
+class _Callbacks:
+    """cyipopt problem object around a GaitNLP: counts iterations, catches
+    exceptions (re-raised after the solve) and Ctrl-C (stops, returns the iterate)."""
+
+    def __init__(self, nlp: GaitNLP, progress=None):
+        self.nlp = nlp
+        self.iterations = 0
+        self.regularized = 0
+        self.restoration = 0
+        self.error = None
+        self.exc = None
+        self.interrupted = False
+        self.t_callbacks = 0.0
+        self.progress = progress
+
+    def _wrap(self, fun, x, fallback):
+        if self.exc is not None or self.interrupted:
+            return fallback
+        t = time.perf_counter()
+        try:
+            return fun(x)
+        except KeyboardInterrupt:
+            self.interrupted = True
+            return fallback
+        except Exception as e:  # surfaced after the solve
+            self.exc = e
+            self.error = traceback.format_exc()
+            return fallback
+        finally:
+            self.t_callbacks += time.perf_counter() - t
+
+    def objective(self, x):
+        return self._wrap(self.nlp.objective, x, 0.0)
+
+    def gradient(self, x):
+        return self._wrap(self.nlp.gradient, x, np.zeros(self.nlp.n))
+
+    def constraints(self, x):
+        return self._wrap(self.nlp.constraints, x, np.zeros(self.nlp.m))
+
+    def jacobian(self, x):
+        return self._wrap(self.nlp.jacobian, x, np.zeros(self.nlp.nnz))
+
+    def jacobianstructure(self):
+        return self.nlp.jacobianstructure()
+
+    def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                     regularization_size, alpha_du, alpha_pr, ls_trials):
+        self.iterations = iter_count
+        if regularization_size > 0:
+            self.regularized += 1
+        if alg_mod == 1:
+            self.restoration += 1
+        if self.progress is not None:
+            try:
+                self.progress(iter_count, obj_value, inf_pr, inf_du)
+            except KeyboardInterrupt:
+                self.interrupted = True
+        return not (self.interrupted or self.exc is not None)
+
+
+def _check_guess(initial_guess, n):
+    if initial_guess is None:
+        return None
+    if isinstance(initial_guess, GaitResult):
+        x = np.asarray(initial_guess.x, float)
+    else:
+        x = np.asarray(initial_guess, float)
+    if x.ndim != 1 or x.shape[0] != n:
+        raise ValueError(f"initial_guess: expected a GaitResult or a vector of length {n}, got shape {x.shape}")
+    return x
+
+
+def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess=None,
+               ipopt_options: dict | None = None, robot: RobotModel | None = None,
+               guess: str = "rand", scaling: bool = True, progress=None, **settings) -> GaitResult:
+    """Solve one periodic walking step on ``terrain`` from a seeded random guess.
+
+    Parameters
+    ----------
+    terrain : Terrain, default Flat()
+    seed : int
+        Seed of the random initial guess (ignored when ``initial_guess`` is given).
+    nodes : tuple of odd int
+        Collocation nodes per domain.
+    initial_guess : GaitResult or array, optional
+        Warm start.
+    ipopt_options : dict, optional
+        Passed to IPOPT over :data:`DEFAULT_IPOPT`.
+    robot : RobotModel, optional
+    guess : {"rand", "uniform"}
+        Kind of random guess (:meth:`GaitNLP.random_guess`).
+    scaling : bool
+        Use :meth:`GaitNLP.scaling` (IPOPT user scaling).
+    progress : callable(iter, obj, inf_pr, inf_du), optional
+    **settings
+        NLP settings (:class:`amber_opt.nlp.Settings`).
+
+    Returns
+    -------
+    GaitResult
+        Never raises for a solver failure: ``success`` is False and ``status``
+        holds IPOPT's status.
+    """
+    import cyipopt
+
+    terrain = Flat() if terrain is None else terrain
+    as_terrain(terrain)
+    if not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"seed: expected an int, got {seed!r}")
+    nlp = GaitNLP(terrain, nodes=nodes, robot=robot, **settings)
+    x0 = _check_guess(initial_guess, nlp.n)
+    if x0 is None:
+        x0 = nlp.random_guess(int(seed), kind=guess)
+    else:
+        x0 = np.clip(x0, nlp.lb, nlp.ub)
+    opts = dict(DEFAULT_IPOPT)
+    if ipopt_options:
+        if not isinstance(ipopt_options, dict):
+            raise TypeError(f"ipopt_options: expected a dict, got {ipopt_options!r}")
+        opts.update(ipopt_options)
+    cb = _Callbacks(nlp, progress)
+    prob = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=cb, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
+    if scaling:
+        so, xs, gs = nlp.scaling()
+        prob.set_problem_scaling(so, xs, gs)
+        opts.setdefault("nlp_scaling_method", "user-scaling")
+        if opts["nlp_scaling_method"] is None:
+            opts.pop("nlp_scaling_method")
+    for k, v in opts.items():
+        try:
+            prob.add_option(k, v)
+        except TypeError:
+            raise ValueError(f"ipopt_options: IPOPT rejected option {k}={v!r}") from None
+    t0 = time.perf_counter()
+    x, info = prob.solve(x0)
+    elapsed = time.perf_counter() - t0
+    if cb.exc is not None:
+        raise RuntimeError(f"exception in an NLP callback during the solve:\n{cb.error}") from cb.exc
+    code = int(info["status"])
+    if code == -12 and str(opts.get("linear_solver", "")).startswith("ma"):
+        raise ValueError(f"ipopt_options: linear_solver={opts['linear_solver']!r} is not available in this "
+                         "Ipopt (HSL not installed); use 'mumps'")
+    status = STATUS_TEXT.get(code, info["status_msg"].decode() if isinstance(info["status_msg"], bytes) else str(info["status_msg"]))
+    if cb.interrupted:
+        status = "Interrupted"
+    stats = dict(regularized_iterations=cb.regularized, restoration_iterations=cb.restoration,
+                 callback_time=cb.t_callbacks)
+    return build_result(nlp, x, success=(code == 0 and not cb.interrupted), status=status, status_code=code,
+                        iterations=cb.iterations, solve_time=elapsed, seed=int(seed) if initial_guess is None else None,
+                        ipopt_options=opts, stats=stats)
+
+
+def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solve_time, seed,
+                 ipopt_options=None, stats=None) -> GaitResult:
+    """Turn a solution vector of ``nlp`` into a GaitResult."""
+    x = np.asarray(x, float)
+    L, r = nlp.layout, nlp.robot
+    g = nlp.constraints(x)
+    viol = np.maximum(0, np.maximum(nlp.cl - g, g - nlp.cu))
+    bviol = np.maximum(0, np.maximum(nlp.lb - x, x - nlp.ub))
+    max_violation = float(max(viol.max(initial=0), bviol.max(initial=0)))
+    U = nlp.unpack(x)
+    t_list, dom, ts = [], [], 0.0
+    durations = []
+    for n, D in enumerate(U):
+        M = D["q"].shape[0]
+        h = D["dt"] / 2
+        t_list.append(ts + h * np.arange(M))
+        dom.append(np.full(M, n + 1))
+        durations.append(h * (M - 1))
+        ts += h * (M - 1)
+    q = np.vstack([D["q"] for D in U]); v = np.vstack([D["v"] for D in U])
+    a = np.vstack([D["a"] for D in U]); u = np.vstack([D["u"] for D in U])
+    lam = np.vstack([D["lam"] for D in U])
+    fn = lam[..., 0]; fx = lam[..., 2] - lam[..., 1]
+    F = fn[..., None] * nlp.nvec + fx[..., None] * nlp.t
+    step_time = float(sum(durations))
+    step_length = float(q[-1, 0] - q[0, 0])
+    return GaitResult(
+        success=bool(success), status=status, status_code=int(status_code), iterations=int(iterations),
+        solve_time=float(solve_time), max_violation=max_violation, cot=float(nlp.objective(x)),
+        step_time=step_time, step_length=step_length, speed=step_length / step_time if step_time > 0 else float("nan"),
+        dt=np.array([D["dt"] for D in U]), seed=seed, terrain=nlp.terrain, nodes=tuple(nlp.nodes),
+        total_mass=r.total_mass, x=x, t=np.concatenate(t_list), q=q, v=v, a=a, u=u, contact_forces=F,
+        domain=np.concatenate(dom), settings=nlp.settings.as_dict(), ipopt_options=dict(ipopt_options or {}),
+        stats=dict(stats or {}), durations=np.array(durations))

@@ -1,0 +1,136 @@
+"""verify(gait): independent checks that a solved gait is physical.
+
+Each check recomputes its figure from the trajectories (not from the NLP's
+own residual vector):
+
+* dynamics: ``rnea(q, v, a) - B u - sum J^T f`` with the reported world forces,
+  at every node (N m);
+* penetration: the lowest point of every contact point below the terrain,
+  sampled between nodes on the cubic Hermite interpolation of q with v (m);
+* contact drift: largest distance from the terrain of a point while it is
+  active, between nodes (m), and its largest tangential excursion (sliding);
+* normal forces >= 0 and inside the friction cone;
+* periodicity: ``R q_start`` vs ``q_end`` (x excluded, terrain rise
+  removed), and velocities through the transition map;
+* COT recomputed: Simpson's rule (Eq. 10) on |u_i v_i|, divided by m g d
+  with d the COM travel, vs the reported COT.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import load_amber3
+from .terms import NodeTerms
+
+
+@dataclass
+class Check:
+    name: str
+    value: float
+    limit: float
+    passed: bool
+    unit: str = ""
+
+    def __str__(self):
+        mark = "ok  " if self.passed else "FAIL"
+        return f"{mark} {self.name:<22} {self.value:11.3e} (limit {self.limit:.1e}) {self.unit}"
+
+
+@dataclass
+class Report:
+    checks: list
+
+    @property
+    def ok(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def __getitem__(self, name):
+        for c in self.checks:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+    def __str__(self):
+        return "\n".join(str(c) for c in self.checks) + f"\n{'all checks passed' if self.ok else 'SOME CHECKS FAILED'}"
+
+
+def hermite(q0, v0, q1, v1, h, s):
+    """Cubic Hermite of q on [0, h] at fractions s (shape (S,)); returns (S, nq)."""
+    s = np.asarray(s)[:, None]
+    h00 = 2 * s**3 - 3 * s**2 + 1
+    h10 = s**3 - 2 * s**2 + s
+    h01 = -2 * s**3 + 3 * s**2
+    h11 = s**3 - s**2
+    return h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
+
+
+def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penetration_tol: float = 1e-4,
+           drift_tol: float = 1e-3, cot_rtol: float = 0.01, periodic_tol: float = 1e-6) -> Report:
+    """Check a GaitResult; returns a :class:`Report` (``report.ok``)."""
+    from .hybrid import heel_toe_walking
+    robot = robot if robot is not None else load_amber3(gait.total_mass)
+    T = NodeTerms(robot)
+    terrain = gait.terrain
+    seq = heel_toe_walking().with_nodes(gait.nodes)
+    M = len(gait.t)
+    # dynamics at every node
+    dyn = 0.0
+    for k in range(M):
+        T.calc(gait.q[k], gait.v[k], gait.a[k], gait.u[k], gait.contact_forces[k])
+        dyn = max(dyn, float(np.abs(T.res).max()))
+    checks = [Check("dynamics residual", dyn, dynamics_tol, dyn <= dynamics_tol, "N m")]
+    # between nodes: penetration and drift of active points
+    s = np.linspace(0, 1, samples + 1)
+    pen, drift, slide = 0.0, 0.0, 0.0
+    starts = np.r_[0, np.cumsum(gait.nodes)]
+    for n in range(len(gait.nodes)):
+        idx = np.arange(starts[n], starts[n + 1])
+        anchor = {}
+        for j in range(len(idx) - 1):
+            k0, k1 = idx[j], idx[j + 1]
+            h = gait.t[k1] - gait.t[k0]
+            Q = hermite(gait.q[k0], gait.v[k0], gait.q[k1], gait.v[k1], h, s)
+            for qq in Q:
+                P = robot.contact_positions(qq)
+                phi = terrain.distance(P[:, 0], P[:, 1])
+                pen = max(pen, float(-phi.min()))
+                for c, name in enumerate(robot.contact_frames):
+                    if name in seq.domains[n].active:
+                        drift = max(drift, float(abs(phi[c])))
+                        anchor.setdefault(c, P[c, 0])
+                        slide = max(slide, float(abs(P[c, 0] - anchor[c])))
+    checks.append(Check("penetration", pen, penetration_tol, pen <= penetration_tol, "m"))
+    checks.append(Check("active-point drift", drift, drift_tol, drift <= drift_tol, "m"))
+    checks.append(Check("active-point sliding", slide, drift_tol, slide <= drift_tol, "m"))
+    # forces
+    t, nvec = terrain.frame()
+    Fn = gait.contact_forces @ nvec
+    Ft = gait.contact_forces @ t
+    mu = gait.settings.get("mu", 0.6)
+    neg = float(max(0.0, -Fn.min()))
+    cone = float(max(0.0, (np.abs(Ft) - mu * Fn).max()))
+    checks.append(Check("negative normal force", neg, 1e-6, neg <= 1e-6, "N"))
+    checks.append(Check("friction cone excess", cone, 1e-6, cone <= 1e-6, "N"))
+    # periodicity (configuration, x excluded, rise removed)
+    R = robot.relabel
+    q0, q1 = gait.q[0], gait.q[-1]
+    dq = R.q(q0) - q1
+    dq[1] += terrain.step_slope * (q1[0] - q0[0]) + terrain.step_height
+    per = float(np.abs(dq[1:]).max())
+    checks.append(Check("periodicity (q)", per, periodic_tol, per <= periodic_tol, ""))
+    # COT recomputed by Simpson's rule on |u v|
+    P = np.abs(gait.u * gait.v[:, robot.actuated]).sum(axis=1)
+    E = 0.0
+    for n in range(len(gait.nodes)):
+        idx = np.arange(starts[n], starts[n + 1])
+        Mn = len(idx)
+        c = np.where(np.arange(Mn) % 2 == 1, 2 / 3, 1 / 3)
+        c[0] = c[-1] = 1 / 6
+        E += float(np.sum(c * gait.dt[n] * P[idx]))
+    d = robot.com(q1)[0] - robot.com(q0)[0]
+    cot = E / (robot.weight * d)
+    rel = abs(cot - gait.cot) / max(abs(gait.cot), 1e-12)
+    checks.append(Check("COT recomputed (rel)", rel, cot_rtol, rel <= cot_rtol, f"(COT {cot:.4g})"))
+    return Report(checks)

@@ -1,0 +1,193 @@
+"""The hybrid NLP: FD-checked Jacobian (values and pattern), modes by bounds, rank."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from amber_opt import Flat, GaitNLP, Ramp
+from amber_opt.hybrid import ACTIVE, GUARD, INACTIVE, forefoot_walking
+from fd import jac_fd
+
+SMALL = (3, 3, 3, 3)
+
+
+@pytest.fixture(scope="module")
+def small():
+    return GaitNLP(Flat(), nodes=SMALL)
+
+
+def dense_jac(nlp, x):
+    r, c = nlp.jacobianstructure()
+    return sp.coo_matrix((nlp.jacobian(x), (r, c)), shape=(nlp.m, nlp.n)).toarray()
+
+
+def check_jacobian(nlp, x, cols=None):
+    A = dense_jac(nlp, x)
+    cols = np.arange(nlp.n) if cols is None else cols
+    h = 1e-6
+    D = np.zeros((nlp.m, len(cols)))
+    for j, i in enumerate(cols):
+        e = np.zeros(nlp.n); e[i] = h * max(1.0, abs(x[i]))
+        D[:, j] = (nlp.constraints(x + e) - nlp.constraints(x - e)) / (2 * e[i])
+    r, c = nlp.jacobianstructure()
+    pat = np.zeros((nlp.m, nlp.n), bool); pat[r, c] = True
+    rowscale = np.maximum(1.0, np.abs(A).max(axis=1))[:, None]
+    err = np.abs(A[:, cols] - D) / rowscale
+    # per block, so a failure names the equation
+    for blk in nlp.blocks:
+        o0, o1 = nlp.row_offsets[blk.name]
+        if o1 > o0:
+            assert err[o0:o1].max() < 1e-6, f"{blk.name} ({blk.equation}): FD error {err[o0:o1].max():.2e}"
+    outside = np.abs(D[~pat[:, cols]]) / np.broadcast_to(rowscale, (nlp.m, len(cols)))[~pat[:, cols]]
+    assert outside.size == 0 or outside.max() < 1e-6, f"FD nonzero outside the pattern: {outside.max():.2e}"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("kind", ["uniform", "rand"])
+def test_jacobian_fd_small(small, seed, kind):
+    check_jacobian(small, small.random_guess(seed, kind))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_gradient_fd(small, seed):
+    x = small.random_guess(seed, "uniform")
+    g = small.gradient(x)
+    gd = jac_fd(lambda z: np.array([small.objective(z)]), x)[0]
+    assert np.abs(g - gd).max() < 1e-7 * max(1, np.abs(gd).max())
+
+
+def test_jacobian_fd_paper_size_sampled():
+    nlp = GaitNLP(Flat(), nodes=(21, 21, 21, 5))
+    x = nlp.random_guess(3, "uniform")
+    rng = np.random.default_rng(0)
+    cols = np.unique(np.r_[rng.choice(nlp.n, 150, replace=False), nlp.layout.dt_idx, nlp.layout.d_idx,
+                           [i for imp in nlp.layout.imp_idx for ij in imp.values() for i in ij]])
+    check_jacobian(nlp, x, cols)
+
+
+def test_jacobian_fd_literal_and_ramp():
+    for nlp in (GaitNLP(Flat(), nodes=SMALL, transcription="literal"), GaitNLP(Ramp(0.2), nodes=SMALL)):
+        check_jacobian(nlp, nlp.random_guess(5, "uniform"))
+
+
+def test_pattern_fixed_and_unique(small):
+    r, c = small.jacobianstructure()
+    assert len(set(zip(r.tolist(), c.tolist()))) == len(r), "duplicate (row, col) pairs"
+    r2, c2 = small.jacobianstructure()
+    assert np.array_equal(r, r2) and np.array_equal(c, c2)
+    assert len(small.jacobian(small.random_guess(0))) == len(small.jacobian(small.random_guess(1))) == len(r)
+    assert r.max() < small.m and c.max() < small.n
+
+
+def test_ramp_zero_is_flat():
+    a, b = GaitNLP(Flat(), nodes=SMALL), GaitNLP(Ramp(0.0), nodes=SMALL)
+    x = a.random_guess(0, "uniform")
+    assert np.array_equal(a.constraints(x), b.constraints(x))
+    assert np.array_equal(a.jacobian(x), b.jacobian(x))
+    assert np.array_equal(a.lb, b.lb) and np.array_equal(a.cl, b.cl)
+
+
+def test_modes_by_bounds(small):
+    """Every domain encodes Eqs. 13-15 exactly as the sequence says."""
+    nlp = GaitNLP(Flat(), nodes=(5, 5, 5, 3), transcription="literal")
+    L = nlp.layout
+    lam = L.idx(L.sl_lam).reshape(L.N, 4, 3)
+    gam = L.idx(L.sl_gam).reshape(L.N, 4, 2)
+    o_phi = nlp.row_offsets["contact_distance"][0]
+    expected = {0: {"l_heel", "l_toe"}, 1: {"l_toe"}, 2: {"r_heel", "l_toe"}, 3: {"r_heel", "r_toe", "l_toe"}}
+    guards = {1: "r_heel", 2: "r_toe"}
+    for g in range(L.N):
+        n, k = L.node_domain[g], L.node_local[g]
+        last = k == L.nodes[n] - 1
+        for c, name in enumerate(nlp.robot.contact_frames):
+            row = o_phi + g * 4 + c
+            if name in expected[n]:
+                assert nlp.modes[g, c] == ACTIVE
+                assert np.all(nlp.lb[lam[g, c]] == 0) and np.all(nlp.ub[lam[g, c]] > 0)
+                assert nlp.cl[row] == nlp.cu[row] == 0
+                assert np.all(nlp.lb[gam[g, c]] == 0) and np.all(nlp.ub[gam[g, c]] == 0)
+            elif last and guards.get(n) == name:
+                assert nlp.modes[g, c] == GUARD
+                assert np.all(nlp.lb[lam[g, c]] == 0) and np.all(nlp.ub[lam[g, c]] == 0)
+                assert nlp.cl[row] == nlp.cu[row] == 0
+                assert nlp.ub[gam[g, c, 1]] == 0 and nlp.lb[gam[g, c, 1]] < 0
+                assert nlp.lb[gam[g, c, 0]] < 0 < nlp.ub[gam[g, c, 0]]
+            else:
+                assert nlp.modes[g, c] == INACTIVE
+                assert np.all(nlp.ub[lam[g, c]] == 0)
+                assert nlp.cl[row] == 0 and nlp.cu[row] == np.inf
+                assert np.all(nlp.lb[gam[g, c]] < 0) and np.all(nlp.ub[gam[g, c]] > 0)
+
+
+def test_same_rows_every_domain(small):
+    """Generalized contact constraints: rows per node are identical in every domain."""
+    L = small.layout
+    assert small.blocks[1].rows == L.N * small.robot.nv
+    for name in ("friction_cone", "contact_distance", "contact_velocity"):
+        o0, o1 = small.row_offsets[name]
+        assert (o1 - o0) % L.N == 0
+
+
+def equality_rank(nlp, x):
+    A = dense_jac(nlp, x)
+    eq = nlp.cl == nlp.cu
+    free = nlp.lb < nlp.ub
+    E = A[np.ix_(eq, free)]
+    E = E / np.maximum(1e-300, np.linalg.norm(E, axis=1))[:, None]
+    s = np.linalg.svd(E, compute_uv=False)
+    return E.shape[0], int(np.sum(s > 1e-9 * s[0])), s
+
+
+def test_equality_full_row_rank_random_endpoint():
+    nlp = GaitNLP(Flat(), nodes=(5, 5, 5, 3), transcription="endpoint")
+    for seed in (0, 1):
+        rows, rank, s = equality_rank(nlp, nlp.random_guess(seed, "uniform"))
+        assert rank == rows, f"endpoint: rank {rank} < {rows} equality rows"
+
+
+def test_literal_transcription_is_rank_deficient():
+    """The literal Eq. 13 rows (position and velocity at every node) are
+    dependent even at random points: first-node rows implied by the previous
+    domain, flat-foot tangential rows. Kept as a setting to measure it."""
+    nlp = GaitNLP(Flat(), nodes=(5, 5, 5, 3), transcription="literal")
+    rows, rank, s = equality_rank(nlp, nlp.random_guess(0, "uniform"))
+    assert rank < rows
+
+
+def test_forefoot_sequence_builds():
+    nlp = GaitNLP(Flat(), nodes=SMALL, sequence=forefoot_walking())
+    check_jacobian(nlp, nlp.random_guess(0, "uniform"))
+
+
+@pytest.mark.parametrize("nodes", [(21, 21, 21), (4, 21, 21, 5), (1, 3, 3, 3), "abc"])
+def test_bad_nodes(nodes):
+    with pytest.raises((ValueError, TypeError), match="nodes"):
+        GaitNLP(Flat(), nodes=nodes)
+
+
+def test_bad_settings():
+    with pytest.raises(ValueError, match="frobnicate"):
+        GaitNLP(Flat(), nodes=SMALL, frobnicate=1)
+    with pytest.raises(ValueError, match="mu"):
+        GaitNLP(Flat(), nodes=SMALL, mu=-1)
+    with pytest.raises(ValueError, match="transcription"):
+        GaitNLP(Flat(), nodes=SMALL, transcription="magic")
+    with pytest.raises(TypeError, match="terrain"):
+        GaitNLP("flat", nodes=SMALL)
+
+
+def test_unpack_and_guess(small):
+    x = small.random_guess(7)
+    assert np.all(x >= small.lb) and np.all(x <= small.ub)
+    assert np.array_equal(x, small.random_guess(7))
+    U = small.unpack(x)
+    assert len(U) == 4 and U[0]["q"].shape == (3, 9) and U[0]["lam"].shape == (3, 4, 3)
+    assert U[0]["dt"] == x[small.layout.dt_idx[0]]
+    with pytest.raises(ValueError, match="x"):
+        small.unpack(x[:-1])
+
+
+def test_summary(small):
+    s = small.summary()
+    assert s["variables"] == small.n and s["free_variables"] < small.n
+    assert s["equality"] + s["inequality"] == s["constraints"]
+    assert sum(s["rows_per_block"].values()) == small.m

@@ -10,7 +10,9 @@ kinematic pass, everything a collocation node needs:
   dr/df_c (= -J_c^T)``;
 * contact point positions ``p_c (x, z)`` with Jacobians ``J_c`` (2 x nv);
 * contact point velocities ``J_c v`` with ``d(J_c v)/dq`` (``d/dv = J_c``), from
-  Pinocchio's point-velocity derivatives.
+  Pinocchio's point-velocity derivatives;
+* with ``with_acceleration=True``, the classical acceleration of every contact
+  point ``J_c a + dJ_c v`` and its derivatives in q and v (``d/da = J_c``).
 
 The force term. Pinocchio's external forces live in joint frames; our forces
 are fixed in the world. For a planar chain of revolute joints about +y, the
@@ -45,11 +47,13 @@ class NodeTerms:
 
     ``res (nv,)``, ``d_q, d_v, d_a (nv, nv)``, ``d_u (nv, nu)``,
     ``d_f (nc, nv, 2)`` (``d res / d f_c``), ``pos (nc, 2)``, ``J (nc, 2, nv)``,
-    ``vel (nc, 2)``, ``dvel_dq (nc, 2, nv)`` (``dvel/dv`` is ``J``).
+    ``vel (nc, 2)``, ``dvel_dq (nc, 2, nv)`` (``dvel/dv`` is ``J``), and with
+    accelerations ``acc (nc, 2)``, ``dacc_dq, dacc_dv (nc, 2, nv)``.
     """
 
-    def __init__(self, robot: RobotModel):
+    def __init__(self, robot: RobotModel, with_acceleration: bool = False):
         self.robot = robot
+        self.with_acceleration = with_acceleration
         m = robot.model
         self.data = m.createData()
         self.data_ng = robot.model_no_gravity.createData()
@@ -66,6 +70,9 @@ class NodeTerms:
         self.J = np.zeros((nc, 2, nv))
         self.vel = np.zeros((nc, 2))
         self.dvel_dq = np.zeros((nc, 2, nv))
+        self.acc = np.zeros((nc, 2))
+        self.dacc_dq = np.zeros((nc, 2, nv))
+        self.dacc_dv = np.zeros((nc, 2, nv))
         self._point = [(m.frames[fid].parentJoint, m.frames[fid].placement.copy())
                        for fid in robot.contact_frame_ids]
         # rotational chain of every contact point: v indices and joint ids
@@ -125,6 +132,12 @@ class NodeTerms:
             jid, placement = self._point[c]
             dvq, _ = pin.getPointVelocityDerivatives(m, d, jid, placement, LWA)
             self.dvel_dq[c] = dvq[_XZ]
+            if self.with_acceleration:
+                # classical acceleration J a + dJ v of the point and its derivatives
+                _, daq, dav, _ = pin.getPointClassicAccelerationDerivatives(m, d, jid, placement, LWA)
+                self.dacc_dq[c] = daq[_XZ]
+                self.dacc_dv[c] = dav[_XZ]
+                self.acc[c] = pin.getFrameClassicalAcceleration(m, d, fid, LWA).linear[_XZ]
             self.vel[c] = Jc @ v
             fc = f[c]
             self.res -= Jc.T @ fc

@@ -153,3 +153,16 @@ def test_generic_urdf_builder():
     assert r.total_mass == pytest.approx(28.181)
     with pytest.raises(ValueError, match="contact_frames"):
         RobotModel.from_urdf(amber3.amber3_urdf(), ["nope"], amber3.ACTUATED_JOINTS, [], [])
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_contact_acceleration_derivatives(robot, seed):
+    q, v, a, u, f = random_state(robot, seed)
+    T, T2 = NodeTerms(robot, with_acceleration=True), NodeTerms(robot, with_acceleration=True)
+    T.calc(q, v, a, u, f)
+    for c in range(robot.nc):
+        acc = lambda qq, vv, aa: T2.calc(qq, vv, aa, u, f).acc[c].copy()
+        assert_close(T.dacc_dq[c], jac_fd(lambda x: acc(x, v, a), q), what=f"dacc/dq[{c}]")
+        assert_close(T.dacc_dv[c], jac_fd(lambda x: acc(q, x, a), v), what=f"dacc/dv[{c}]")
+        assert_close(T.J[c], jac_fd(lambda x: acc(q, v, x), a), what=f"dacc/da[{c}]")
+        assert_close(T.dvel_dq[c], jac_fd(lambda x: T2.calc(x, v, a, u, f).vel[c].copy(), q), what=f"dvel/dq[{c}]")

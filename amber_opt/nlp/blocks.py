@@ -443,3 +443,43 @@ class Anchor(Block):
 
     def jac(self, E):
         return E.J[0, self.c, 0, self.cols].copy()
+
+
+# ------------------------------------------------------------- Eq. 4 (b)
+class ContactAcceleration(Block):
+    """Acceleration-level contact rows (Eq. 4, second line): ``[t; n]^T (J_c a +
+    dJ_c v)`` per point per node, 2 rows. Used by the ``index1`` transcription
+    (``= 0`` where active; free otherwise)."""
+
+    name, equation = "contact_acceleration", "Eq. 4 (second line)"
+
+    def __init__(self, L, masks, t, n):
+        self.L = L
+        nc = L.nc
+        self.R = np.stack([t, n])
+        self.Maq, self.Mav, self.Mj = masks["dacc_dq"], masks["dacc_dv"], masks["J"]
+        rr, cc = [], []
+        self._order = []
+        for c in range(nc):
+            for r in range(2):
+                row = 2 * c + r
+                qc, vc, ac = (np.nonzero(self.Maq[c])[0], np.nonzero(self.Mav[c])[0], np.nonzero(self.Mj[c])[0])
+                rr += [np.full(len(qc), row), np.full(len(vc), row), np.full(len(ac), row)]
+                cc += [qc + L.sl_q.start, vc + L.sl_v.start, ac + L.sl_a.start]
+                self._order.append((c, r))
+        self.jr, self.jc = _grid(L.node_off, 2 * nc, np.concatenate(rr), np.concatenate(cc))
+        self.rows = L.N * nc * 2
+        self.cl = np.zeros(self.rows)
+        self.cu = np.zeros(self.rows)
+
+    def values(self, E):
+        return np.einsum("rk,nck->ncr", self.R, E.acc).ravel()
+
+    def jac(self, E):
+        DQ = np.einsum("rk,nckv->ncrv", self.R, E.dacc_q)
+        DV = np.einsum("rk,nckv->ncrv", self.R, E.dacc_v)
+        DA = np.einsum("rk,nckv->ncrv", self.R, E.J)
+        parts = []
+        for c, r in self._order:
+            parts += [DQ[:, c, r][:, self.Maq[c]], DV[:, c, r][:, self.Mav[c]], DA[:, c, r][:, self.Mj[c]]]
+        return np.concatenate(parts, axis=1).ravel()

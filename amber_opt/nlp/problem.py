@@ -113,7 +113,8 @@ class GaitNLP:
         if self.settings.anchor not in self.robot.contact_frames:
             raise ValueError(f"anchor: unknown contact point {self.settings.anchor!r}")
         r = self.robot
-        self.terms = NodeTerms(r)
+        self.index1 = self.settings.transcription == "index1"
+        self.terms = NodeTerms(r, with_acceleration=self.index1)
         self.t, self.nvec = self.terrain.frame()
         self._impulse_points = self._find_impulse_points()
         self.layout = L = Layout(r.nq, r.nv, r.nu, r.nc, self.nodes, self._impulse_points)
@@ -124,6 +125,8 @@ class GaitNLP:
         self.blocks = [B.Collocation(L), B.Dynamics(L, masks, self.t, self.nvec),
                        B.FrictionCone(L, self.settings.mu), B.ContactDistance(L, masks, self.terrain),
                        B.ContactVelocity(L, masks, self.t, self.nvec), B.PowerSlack(L, r.actuated)]
+        if self.index1:
+            self.blocks.append(B.ContactAcceleration(L, masks, self.t, self.nvec))
         for n in range(nd):
             nxt = self.seq.next_domain(n)
             periodic = self.seq.transitions[n].relabel
@@ -172,7 +175,8 @@ class GaitNLP:
         nv, nc = r.nv, r.nc
         mk = {k: np.zeros(s, bool) for k, s in dict(dq=(nv, nv), dv=(nv, nv), da=(nv, nv),
                                                      dlam=(nv, 3 * nc), J=(nc, nv), dvel_dq=(nc, nv),
-                                                     imp_dq=(nv, nv), com=(nv,)).items()}
+                                                     imp_dq=(nv, nv), com=(nv,), dacc_dq=(nc, nv),
+                                                     dacc_dv=(nc, nv)).items()}
         for _ in range(probes):
             q = rng.uniform(-1, 1, r.nq); v = rng.normal(size=nv); a = rng.normal(size=nv)
             u = rng.normal(size=r.nu); f = rng.normal(size=(nc, 2)) * 50
@@ -183,6 +187,8 @@ class GaitNLP:
                 mk["dlam"][:, 3 * c:3 * c + 3] |= dl != 0
                 mk["J"][c] |= np.any(T.J[c] != 0, axis=0)
                 mk["dvel_dq"][c] |= np.any(T.dvel_dq[c] != 0, axis=0)
+                mk["dacc_dq"][c] |= np.any(T.dacc_dq[c] != 0, axis=0)
+                mk["dacc_dv"][c] |= np.any(T.dacc_dv[c] != 0, axis=0)
             res, dq, M, dF = T.impact(q, rng.normal(size=nv), {c: rng.normal(size=2) for c in range(nc)})
             mk["imp_dq"] |= dq != 0
             mk["com"] |= T.com_x(q)[1] != 0
@@ -222,6 +228,7 @@ class GaitNLP:
         gam = idx(L.sl_gam).reshape(L.N, nc, 2)
         phi_lo = np.zeros((L.N, nc)); phi_hi = np.zeros((L.N, nc))
         cone_lo = np.zeros((L.N, nc)); cone_hi = np.full((L.N, nc), INF)
+        acc_lo = np.full((L.N, nc, 2), -INF); acc_hi = np.full((L.N, nc, 2), INF)
         self.modes = np.empty((L.N, nc), dtype=object)
         self.imposed = np.zeros((L.N, nc, 3), bool)  # (phi, gamma_t, gamma_n) equality imposed
         free_t_first = {}  # (domain, c) -> tangential gamma freed at first node (flat foot)
@@ -238,6 +245,12 @@ class GaitNLP:
                         lb[lam[g, c]] = 0.0
                         ub[lam[g, c]] = [fmax, s.mu * fmax, s.mu * fmax]
                         imp_phi = imp_t = imp_n = True
+                        if s.transcription == "index1":
+                            # velocity only right after a strike (impulse points); position
+                            # only at guards (not active mode); bands elsewhere
+                            imp_phi = False
+                            after_strike = k == 0 and prev_tr.impact
+                            imp_t = imp_n = after_strike
                         if s.transcription == "endpoint":
                             if k % 2 == 1:
                                 imp_phi = imp_n = False
@@ -259,13 +272,16 @@ class GaitNLP:
                         else:
                             self.imposed[g, c, 0] = True
                 # flat foot: two active points on one body with imposed velocity rows
-                if s.transcription == "endpoint":
+                if s.transcription in ("endpoint", "index1"):
                     for c2 in range(nc):
                         for c1 in range(c2):
                             if (bodies[c1] == bodies[c2] and self.imposed[g, c1, 1] and self.imposed[g, c2, 1]):
                                 self.imposed[g, c2, 1] = False
                                 if k == 0:
                                     free_t_first[(n, c2)] = True
+                # the second active point of a flat foot (for its acceleration row)
+                flat_second = [any(bodies[c1] == bodies[c] and self.modes[g, c1] == ACTIVE for c1 in range(c))
+                               and self.modes[g, c] == ACTIVE for c in range(nc)]
                 for c in range(nc):
                     mode = self.modes[g, c]
                     gm = s.gamma_max
@@ -275,7 +291,16 @@ class GaitNLP:
                             lb[gam[g, c, 0]] = ub[gam[g, c, 0]] = 0.0
                         if self.imposed[g, c, 2]:
                             lb[gam[g, c, 1]] = ub[gam[g, c, 1]] = 0.0
-                        if not self.imposed[g, c, 0]:
+                        if s.transcription == "index1":
+                            bp, bv = s.band_position, s.band_velocity
+                            phi_lo[g, c], phi_hi[g, c] = -bp, bp
+                            for j in (0, 1):
+                                if not self.imposed[g, c, 1 + j]:
+                                    lb[gam[g, c, j]], ub[gam[g, c, j]] = -bv, bv
+                            acc_lo[g, c] = 0.0; acc_hi[g, c] = 0.0
+                            if flat_second[c]:
+                                acc_lo[g, c, 0], acc_hi[g, c, 0] = -INF, INF
+                        elif not self.imposed[g, c, 0]:
                             phi_lo[g, c] = -INF; phi_hi[g, c] = INF
                     elif mode == GUARD:
                         ub[gam[g, c, 1]] = 0.0
@@ -308,6 +333,8 @@ class GaitNLP:
                 lo_, hi_ = cone_lo.ravel(), cone_hi.ravel()
             elif isinstance(blk, B.ContactDistance):
                 lo_, hi_ = phi_lo.ravel(), phi_hi.ravel()
+            elif isinstance(blk, B.ContactAcceleration):
+                lo_, hi_ = acc_lo.ravel(), acc_hi.ravel()
             cl.append(lo_); cu.append(hi_)
         self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
 
@@ -328,16 +355,18 @@ class GaitNLP:
         F = fn[..., None] * self.nvec + fx[..., None] * self.t
         N, nv, nc = L.N, r.nv, r.nc
         E.res = np.empty((N, nv)); E.pos = np.empty((N, nc, 2)); E.vel = np.empty((N, nc, 2))
-        E.J = np.empty((N, nc, 2, nv))
+        E.J = np.empty((N, nc, 2, nv)); E.acc = np.empty((N, nc, 2))
         if deriv:
             E.dq = np.empty((N, nv, nv)); E.dv = np.empty((N, nv, nv)); E.da = np.empty((N, nv, nv))
             E.dvel = np.empty((N, nc, 2, nv)); E.dlam = np.empty((N, nv, nc, 3))
+            E.dacc_q = np.empty((N, nc, 2, nv)); E.dacc_v = np.empty((N, nc, 2, nv))
             E.du = T.d_u
         for g in range(N):
             T.calc(E.q[g], E.v[g], E.a[g], E.u[g], F[g])
-            E.res[g] = T.res; E.pos[g] = T.pos; E.vel[g] = T.vel; E.J[g] = T.J
+            E.res[g] = T.res; E.pos[g] = T.pos; E.vel[g] = T.vel; E.J[g] = T.J; E.acc[g] = T.acc
             if deriv:
                 E.dq[g] = T.d_q; E.dv[g] = T.d_v; E.da[g] = T.d_a; E.dvel[g] = T.dvel_dq
+                E.dacc_q[g] = T.dacc_dq; E.dacc_v[g] = T.dacc_dv
                 for c in range(nc):
                     E.dlam[g, :, c, :] = self._dlam_point(T.d_f[c])
         # transitions with an impact
@@ -422,17 +451,21 @@ class GaitNLP:
         then clipped into its bounds (the paper's study, Sec. V-C).
         ``kind="uniform"``: uniform over each variable's bound box, with
         infinite or wide bounds narrowed to a typical range.
+        ``kind="structured"``: random but consistent (:mod:`amber_opt.nlp.guess`).
         """
         rng = np.random.default_rng(seed)
         lb, ub = self.lb, self.ub
         if kind == "rand":
             x = rng.random(self.n)
+        elif kind == "structured":
+            from .guess import structured_guess
+            return structured_guess(self, rng)
         elif kind == "uniform":
             lo = np.where(np.isfinite(lb), lb, -1.0)
             hi = np.where(np.isfinite(ub), ub, 1.0)
             x = lo + rng.random(self.n) * (hi - lo)
         else:
-            raise ValueError(f"kind: expected 'rand' or 'uniform', got {kind!r}")
+            raise ValueError(f"kind: expected 'rand', 'uniform' or 'structured', got {kind!r}")
         return np.clip(x, lb, ub)
 
     def scaling(self):

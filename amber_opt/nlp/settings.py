@@ -5,7 +5,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Sequence
 
-TRANSCRIPTIONS = ("endpoint", "literal")
+TRANSCRIPTIONS = ("endpoint", "literal", "index1")
 
 
 @dataclass
@@ -33,7 +33,15 @@ class Settings:
         Which contact rows are imposed (see :mod:`amber_opt.nlp.contact`):
         ``"endpoint"`` (position and velocity at the ends of every
         Hermite-Simpson interval, rows implied by other rows left free) or
-        ``"literal"`` (position and velocity at every node, as Eq. 13 reads).
+        ``"literal"`` (position and velocity at every node, as Eq. 13 reads) or
+        ``"index1"`` (acceleration rows of Eq. 4 at every node of every active
+        point, position only at guards, velocity only after a strike, and
+        drift bands ``band_position`` / ``band_velocity`` on position and
+        velocity at every active node).
+    band_position : float, default 1e-4
+        index1: |Phi| bound at active nodes (m).
+    band_velocity : float, default 1e-3
+        index1: |gamma| bound at active nodes (m/s).
     base_x : (float, float), default (-1.0, 3.0)
     base_z : (float, float), default (0.5, 1.1)
         Hip position bounds (m).
@@ -78,6 +86,8 @@ class Settings:
     gamma_max: float = 10.0
     travel_max: float = 3.0
     anchor: str = "l_toe"
+    band_position: float = 1e-4
+    band_velocity: float = 1e-3
 
     @classmethod
     def from_kwargs(cls, **kw) -> "Settings":
@@ -95,7 +105,7 @@ class Settings:
             if not isinstance(v, (int, float)) or not v > 0:
                 raise ValueError(f"{name}: must be a positive number, got {v!r}")
         for n in ("mu", "d_min", "base_speed", "pitch_rate", "accel_max", "force_max",
-                  "impulse_max", "gamma_max", "travel_max"):
+                  "impulse_max", "gamma_max", "travel_max", "band_position", "band_velocity"):
             pos(n)
         if self.transcription not in TRANSCRIPTIONS:
             raise ValueError(f"transcription: expected one of {TRANSCRIPTIONS}, got {self.transcription!r}")

@@ -1,0 +1,95 @@
+"""Initial guesses for the NLP, each from a recorded seed.
+
+* ``rand``: every variable drawn as MATLAB's ``rand()`` (U[0, 1)), clipped into
+  its bounds: the paper's study (Sec. V-C).
+* ``uniform``: uniform over each variable's bounds (infinite ones narrowed).
+* ``structured``: random but consistent. A random start posture (stance leg in
+  front, trailing leg behind, joints uniform in ranges below), the end posture
+  its relabelling (so the periodic map holds), random domain durations and COM
+  travel; joints follow a smooth-step blend with a random swing-knee bump, so
+  v and a are the exact derivatives of q; the hip moves at constant speed;
+  normal forces share the weight among the active points; torques are the
+  actuated rows of the inverse dynamics; power slacks |u v|.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
+    L, r, s = nlp.layout, nlp.robot, nlp.settings
+    x = np.zeros(nlp.n)
+    lb, ub = nlp.lb, nlp.ub
+    nd = len(nlp.nodes)
+    # durations and time steps
+    durs = []
+    for n, M in enumerate(nlp.nodes):
+        intervals = (M - 1) // 2
+        lo = lb[L.dt_idx[n]] * intervals
+        hi = min(ub[L.dt_idx[n]] * intervals, 0.45)
+        if nlp.settings.min_duration[n] <= 0 and n == nd - 1:
+            dur = rng.uniform(lo, max(lo, min(hi, 0.02)))
+        else:
+            dur = rng.uniform(max(lo, 0.1), max(lo, min(hi, 0.4)) + 1e-9)
+        durs.append(dur)
+        x[L.dt_idx[n]] = dur / intervals
+    T = sum(durs)
+    d = rng.uniform(s.d_min, s.d_min + 0.3)
+    # postures: index names for AMBER-like legs (hip, knee, ankle per leg)
+    q0 = np.zeros(r.nq)
+    q0[1] = rng.uniform(0.76, 0.84)
+    q0[2] = rng.uniform(*np.clip(np.array(s.pitch_range) * 0.5, -0.1, 0.1))
+    front = [rng.uniform(-0.5, -0.15), rng.uniform(0.0, 0.2), rng.uniform(-0.2, 0.1)]
+    back = [rng.uniform(0.1, 0.45), rng.uniform(0.05, 0.4), rng.uniform(0.0, 0.4)]
+    q0[3:6] = front
+    q0[6:9] = back
+    q1 = r.relabel.q(q0)
+    q1[0] = q0[0] + d
+    bump = rng.uniform(0.3, 0.9)
+    # time of every node
+    t_nodes = []
+    ts = 0.0
+    for n, M in enumerate(nlp.nodes):
+        t_nodes.append(ts + np.linspace(0, durs[n], M))
+        ts += durs[n]
+    t = np.concatenate(t_nodes) / T  # phase in [0, 1]
+    # smooth step sigma(t) = 3t^2 - 2t^3, and a swing bump b(t) = 16 t^2 (1-t)^2
+    sig, dsig, ddsig = 3 * t**2 - 2 * t**3, 6 * t - 6 * t**2, 6 - 12 * t
+    b, db, ddb = 16 * t**2 * (1 - t) ** 2, 32 * t * (1 - t) * (1 - 2 * t), 32 * (1 - 6 * t + 6 * t**2)
+    dq = q1 - q0
+    Q = q0 + sig[:, None] * dq
+    V = (dsig[:, None] * dq) / T
+    A = (ddsig[:, None] * dq) / T**2
+    Q[:, 0] = q0[0] + t * d
+    V[:, 0] = d / T
+    A[:, 0] = 0.0
+    knee = 7  # swing knee (right) in AMBER's ordering
+    if r.nq == 9:
+        Q[:, knee] += bump * b
+        V[:, knee] += bump * db / T
+        A[:, knee] += bump * ddb / T**2
+    # anchor: put the anchor point at x = 0 at the first node
+    pa = r.contact_positions(Q[0])[r.contact_frames.index(s.anchor)]
+    Q[:, 0] -= pa[0]
+    # stand the lowest active point on the ground at the first node
+    P0 = r.contact_positions(Q[0])
+    Q[:, 1] -= P0[:, 1].min()
+    X = L.node_view(np.zeros(nlp.n))
+    X[:, L.sl_q], X[:, L.sl_v], X[:, L.sl_a] = Q, V, A
+    T_ = nlp.terms
+    for g in range(L.N):
+        active = [c for c in range(r.nc) if nlp.modes[g, c] == "active"]
+        lam = np.zeros((r.nc, 3))
+        for c in active:
+            lam[c, 0] = r.weight / len(active)
+        F = lam[:, 0:1] * nlp.nvec
+        T_.calc(Q[g], V[g], A[g], np.zeros(r.nu), F)
+        u = np.clip(T_.res[r.actuated], -nlp.umax, nlp.umax)
+        X[g, L.sl_u] = u
+        X[g, L.sl_lam] = lam.ravel()
+        X[g, L.sl_s] = np.abs(u * V[g, r.actuated])
+        R = np.stack([nlp.t, nlp.nvec])
+        X[g, L.sl_gam] = (T_.vel @ R.T).ravel()
+    x[L.node_off[:, None] + np.arange(L.node_size)[None, :]] = X
+    x[L.d_idx] = r.com(Q[-1])[0] - r.com(Q[0])[0]
+    return np.clip(x, lb, ub)

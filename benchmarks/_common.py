@@ -1,0 +1,30 @@
+"""Shared helpers for the benchmark scripts: header (command, cores, versions)."""
+from __future__ import annotations
+
+import os
+import platform
+import sys
+
+
+def header() -> str:
+    import numpy
+    import pinocchio
+    import scipy
+    try:
+        import cyipopt
+        cy = cyipopt.__version__
+    except Exception:  # pragma: no cover
+        cy = "missing"
+    import amber_opt
+    lines = [
+        f"command : {' '.join([os.path.basename(sys.executable)] + sys.argv)}",
+        f"machine : {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+        f"versions: amber_opt {amber_opt.__version__}, pinocchio {pinocchio.__version__}, cyipopt {cy}, "
+        f"numpy {numpy.__version__}, scipy {scipy.__version__}",
+    ]
+    return "\n".join(lines)
+
+
+def single_thread_env():
+    for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(k, "1")

@@ -1,0 +1,103 @@
+"""Flat ground at paper nodes from seeded random guesses: convergence, time, COT.
+
+    python benchmarks/solve_flat.py --seeds 20 --workers 2 [--set transcription=index1 ...]
+        [--ipopt key=value ...] [--guess rand|structured|uniform] [--tag NAME]
+
+Prints one line per run and a summary; appends every run as one JSON line to
+benchmarks/results/solve_flat_<tag>.jsonl (an interrupted run keeps what
+finished). The paper's best flat COT is 0.096 (Table II).
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import header, single_thread_env  # noqa: E402
+
+PAPER_COT = 0.096
+
+
+def _parse_kv(items):
+    out = {}
+    for it in items or []:
+        k, _, v = it.partition("=")
+        try:
+            out[k] = ast.literal_eval(v)
+        except Exception:
+            out[k] = v
+    return out
+
+
+def run_one(seed, nodes, guess, settings, ipopt):
+    single_thread_env()
+    from amber_opt import Flat, solve_gait, verify
+    g = solve_gait(Flat(), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, **settings)
+    rep = verify(g) if g.success else None
+    return dict(seed=seed, success=g.success, status=g.status, iterations=g.iterations, solve_time=g.solve_time,
+                cot=g.cot, dt=list(map(float, g.dt)), durations=list(map(float, g.durations)),
+                step_time=g.step_time, speed=g.speed, step_length=g.step_length,
+                callback_time=g.stats.get("callback_time"), regularized=g.stats.get("regularized_iterations"),
+                restoration=g.stats.get("restoration_iterations"), max_violation=g.max_violation,
+                family=bool(g.success and min(g.durations[:3]) >= 0.05 - 1e-9),
+                verify_ok=None if rep is None else rep.ok,
+                verify={c.name: c.value for c in rep.checks} if rep else None)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seeds", type=int, default=20)
+    p.add_argument("--first-seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--nodes", default="21,21,21,5")
+    p.add_argument("--guess", default="rand")
+    p.add_argument("--set", nargs="*", default=[], help="NLP settings key=value")
+    p.add_argument("--ipopt", nargs="*", default=[], help="IPOPT options key=value")
+    p.add_argument("--tag", default="default")
+    a = p.parse_args(argv)
+    print(header())
+    nodes = tuple(int(k) for k in a.nodes.split(","))
+    settings, ipopt = _parse_kv(a.set), _parse_kv(a.ipopt)
+    print(f"settings: {settings}  ipopt: {ipopt}  guess: {a.guess}  nodes: {nodes}")
+    out = Path(__file__).resolve().parent / "results" / f"solve_flat_{a.tag}.jsonl"
+    rows = []
+    t0 = time.time()
+    seeds = range(a.first_seed, a.first_seed + a.seeds)
+    with ProcessPoolExecutor(a.workers) as ex:
+        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt): s for s in seeds}
+        for f in as_completed(futs):
+            r = f.result()
+            r.update(tag=a.tag, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes))
+            rows.append(r)
+            with out.open("a") as fh:
+                fh.write(json.dumps(r) + "\n")
+            print(f"seed {r['seed']:3d} {r['status']:<34} it {r['iterations']:5d} {r['solve_time']:7.1f} s "
+                  f"COT {r['cot']:.4f} dur {[round(d, 3) for d in r['durations']]} family {r['family']} "
+                  f"verify {r['verify_ok']}", flush=True)
+    wall = time.time() - t0
+    ok = [r for r in rows if r["success"]]
+    fam = [r for r in ok if r["family"]]
+    import numpy as np
+    print(f"\nconverged {len(ok)}/{len(rows)} (in the paper's family: {len(fam)}), wall {wall:.0f} s with {a.workers} workers")
+    from collections import Counter
+    print("statuses:", dict(Counter(r["status"] for r in rows)))
+    if ok:
+        ts = np.array([r["solve_time"] for r in ok]); its = np.array([r["iterations"] for r in ok])
+        cots = np.array([r["cot"] for r in ok])
+        cb = np.array([r["callback_time"] / r["solve_time"] for r in ok])
+        print(f"solve time of converged: median {np.median(ts):.1f} s, max {ts.max():.1f} s; iterations median {np.median(its):.0f}; "
+              f"{1e3 * np.median(ts / np.maximum(its, 1)):.1f} ms/iteration; callbacks {100 * np.median(cb):.0f}% of the time")
+        best = min(ok, key=lambda r: r["cot"])
+        print(f"COT min {cots.min():.4f} / median {np.median(cots):.4f} / max {cots.max():.4f}  (paper best 0.096)")
+        print(f"best gait: seed {best['seed']}, dt {[round(d, 5) for d in best['dt']]}, step time {best['step_time']:.3f} s, "
+              f"speed {best['speed']:.3f} m/s")
+        print(f"verified: {sum(1 for r in ok if r['verify_ok'])}/{len(ok)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -3,7 +3,9 @@
 IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
 (no second derivatives), MUMPS, adaptive barrier update, user scaling from
 :meth:`GaitNLP.scaling` (variables and rows divided by their typical sizes),
-``tol = 1e-6``.
+``tol = 1e-3`` on IPOPT's scaled optimality error (FROST's default) with the
+absolute constraint violation held to ``constr_viol_tol = 1e-6`` (N m, m, m/s
+in the rows' own units), so a converged gait satisfies its dynamics to 1e-6.
 """
 from __future__ import annotations
 
@@ -24,12 +26,10 @@ DEFAULT_IPOPT = dict(
     limited_memory_max_history=10,
     mu_strategy="adaptive",
     linear_solver="mumps",
-    tol=1e-6,
-    acceptable_tol=1e-4,
-    acceptable_iter=15,
-    constr_viol_tol=1e-8,
+    tol=1e-3,
+    constr_viol_tol=1e-6,
     max_iter=3000,
-    max_wall_time=600.0,
+    max_wall_time=300.0,
     print_level=0,
 )
 
@@ -79,6 +79,7 @@ class GaitResult:
     contact_forces: np.ndarray
     domain: np.ndarray
     settings: dict = field(default_factory=dict)
+    cot_objective: float = float("nan")
     ipopt_options: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
     error: str | None = None
@@ -93,7 +94,7 @@ class GaitResult:
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
         meta = {k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
-                                             "max_violation", "cot", "step_time", "step_length", "speed",
+                                             "max_violation", "cot", "cot_objective", "step_time", "step_length", "speed",
                                              "seed", "total_mass", "settings", "ipopt_options", "stats", "error")}
         meta["terrain"] = repr(self.terrain)
         meta["nodes"] = list(self.nodes)
@@ -299,6 +300,23 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
                         ipopt_options=opts, stats=stats)
 
 
+def physical_cot(nlp: GaitNLP, x) -> float:
+    """COT from the trajectories: Simpson's rule (Eq. 10) on sum_i |u_i v_i|,
+    over m g d with d the COM travel. IPOPT's objective uses the power slacks
+    s_i >= |u_i v_i|, equal to it at an exact optimum and slightly above it at a
+    finite tolerance; ``GaitResult.cot`` is this physical value."""
+    L, r = nlp.layout, nlp.robot
+    X = L.node_view(np.asarray(x, float))
+    P = np.abs(X[:, L.sl_u] * X[:, L.sl_v][:, r.actuated]).sum(axis=1)
+    if not hasattr(nlp, "_c"):
+        nlp._c = nlp._simpson()
+    dt = np.asarray(x)[L.dt_idx][L.node_domain]
+    E = float(np.sum(nlp._c * dt * P))
+    g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]
+    d = r.com(X[g1, L.sl_q])[0] - r.com(X[g0, L.sl_q])[0]
+    return E / (r.weight * d) if d > 0 else float("nan")
+
+
 def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solve_time, seed,
                  ipopt_options=None, stats=None) -> GaitResult:
     """Turn a solution vector of ``nlp`` into a GaitResult."""
@@ -327,7 +345,8 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
     step_length = float(q[-1, 0] - q[0, 0])
     return GaitResult(
         success=bool(success), status=status, status_code=int(status_code), iterations=int(iterations),
-        solve_time=float(solve_time), max_violation=max_violation, cot=float(nlp.objective(x)),
+        solve_time=float(solve_time), max_violation=max_violation, cot=physical_cot(nlp, x),
+        cot_objective=float(nlp.objective(x)),
         step_time=step_time, step_length=step_length, speed=step_length / step_time if step_time > 0 else float("nan"),
         dt=np.array([D["dt"] for D in U]), seed=seed, terrain=nlp.terrain, nodes=tuple(nlp.nodes),
         total_mass=r.total_mass, x=x, t=np.concatenate(t_list), q=q, v=v, a=a, u=u, contact_forces=F,

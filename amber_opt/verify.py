@@ -8,7 +8,8 @@ own residual vector):
 * penetration: the lowest point of every contact point below the terrain,
   sampled between nodes on the cubic Hermite interpolation of q with v (m);
 * contact drift: largest distance from the terrain of a point while it is
-  active, between nodes (m), and its largest tangential excursion (sliding);
+  active, between nodes (m), and its largest tangential excursion (sliding,
+  limit: the position band plus the velocity band times the domain duration);
 * normal forces >= 0 and inside the friction cone;
 * periodicity: ``R q_start`` vs ``q_end`` (x excluded, terrain rise
   removed), and velocities through the transition map;
@@ -66,9 +67,22 @@ def hermite(q0, v0, q1, v1, h, s):
     return h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
 
 
-def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penetration_tol: float = 1e-4,
-           drift_tol: float = 1e-3, cot_rtol: float = 0.01, periodic_tol: float = 1e-6) -> Report:
-    """Check a GaitResult; returns a :class:`Report` (``report.ok``)."""
+def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penetration_tol: float | None = None,
+           drift_tol: float | None = None, cot_rtol: float = 0.01, periodic_tol: float = 1e-6) -> Report:
+    """Check a GaitResult; returns a :class:`Report` (``report.ok``).
+
+    ``penetration_tol`` and ``drift_tol`` default to the gait's drift band
+    (``band_position`` for the index1 transcription) plus 1e-5 m for the
+    sampling between nodes, and 1e-4 m for the exact transcriptions.
+    """
+    s = gait.settings or {}
+    band = s.get("band_position", 1e-4) if s.get("transcription") == "index1" else 1e-4
+    penetration_tol = band + 1e-5 if penetration_tol is None else penetration_tol
+    drift_tol = band + 1e-5 if drift_tol is None else drift_tol
+    # sliding: a velocity band allows band_velocity * duration of tangential drift
+    vband = s.get("band_velocity", 0.0) if s.get("transcription") == "index1" else 0.0
+    durs = gait.durations if gait.durations is not None else np.array([gait.step_time])
+    slide_tol = drift_tol + vband * float(np.max(durs))
     from .hybrid import heel_toe_walking
     robot = robot if robot is not None else load_amber3(gait.total_mass)
     T = NodeTerms(robot)
@@ -82,8 +96,9 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
         dyn = max(dyn, float(np.abs(T.res).max()))
     checks = [Check("dynamics residual", dyn, dynamics_tol, dyn <= dynamics_tol, "N m")]
     # between nodes: penetration and drift of active points
-    s = np.linspace(0, 1, samples + 1)
+    s_ = np.linspace(0, 1, samples + 1)
     pen, drift, slide = 0.0, 0.0, 0.0
+    where_pen = ""
     starts = np.r_[0, np.cumsum(gait.nodes)]
     for n in range(len(gait.nodes)):
         idx = np.arange(starts[n], starts[n + 1])
@@ -91,19 +106,22 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
         for j in range(len(idx) - 1):
             k0, k1 = idx[j], idx[j + 1]
             h = gait.t[k1] - gait.t[k0]
-            Q = hermite(gait.q[k0], gait.v[k0], gait.q[k1], gait.v[k1], h, s)
+            Q = hermite(gait.q[k0], gait.v[k0], gait.q[k1], gait.v[k1], h, s_)
             for qq in Q:
                 P = robot.contact_positions(qq)
                 phi = terrain.distance(P[:, 0], P[:, 1])
-                pen = max(pen, float(-phi.min()))
+                c_low = int(np.argmin(phi))
+                if -phi[c_low] > pen:
+                    pen = float(-phi[c_low])
+                    where_pen = f"{robot.contact_frames[c_low]} in D{n + 1} near node {j}"
                 for c, name in enumerate(robot.contact_frames):
                     if name in seq.domains[n].active:
                         drift = max(drift, float(abs(phi[c])))
-                        anchor.setdefault(c, P[c, 0])
-                        slide = max(slide, float(abs(P[c, 0] - anchor[c])))
-    checks.append(Check("penetration", pen, penetration_tol, pen <= penetration_tol, "m"))
+                        anchor.setdefault(c, P[c] @ terrain.frame()[0])
+                        slide = max(slide, float(abs(P[c] @ terrain.frame()[0] - anchor[c])))
+    checks.append(Check("penetration", pen, penetration_tol, pen <= penetration_tol, f"m ({where_pen})"))
     checks.append(Check("active-point drift", drift, drift_tol, drift <= drift_tol, "m"))
-    checks.append(Check("active-point sliding", slide, drift_tol, slide <= drift_tol, "m"))
+    checks.append(Check("active-point sliding", slide, slide_tol, slide <= slide_tol, "m"))
     # forces
     t, nvec = terrain.frame()
     Fn = gait.contact_forces @ nvec

@@ -44,7 +44,7 @@ def run_one(seed, nodes, guess, settings, ipopt):
                 step_time=g.step_time, speed=g.speed, step_length=g.step_length,
                 callback_time=g.stats.get("callback_time"), regularized=g.stats.get("regularized_iterations"),
                 restoration=g.stats.get("restoration_iterations"), max_violation=g.max_violation,
-                family=bool(g.success and min(g.durations[:3]) >= 0.05 - 1e-9),
+                family=bool(g.success and min(g.durations[:3]) >= 0.05 - 1e-6),
                 verify_ok=None if rep is None else rep.ok,
                 verify={c.name: c.value for c in rep.checks} if rep else None)
 

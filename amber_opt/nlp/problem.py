@@ -358,17 +358,22 @@ class GaitNLP:
         E.J = np.empty((N, nc, 2, nv)); E.acc = np.empty((N, nc, 2))
         if deriv:
             E.dq = np.empty((N, nv, nv)); E.dv = np.empty((N, nv, nv)); E.da = np.empty((N, nv, nv))
-            E.dvel = np.empty((N, nc, 2, nv)); E.dlam = np.empty((N, nv, nc, 3))
+            E.dvel = np.empty((N, nc, 2, nv))
             E.dacc_q = np.empty((N, nc, 2, nv)); E.dacc_v = np.empty((N, nc, 2, nv))
+            E.df = np.empty((N, nc, nv, 2))
             E.du = T.d_u
+        calc = T.calc if deriv else T.calc_values
         for g in range(N):
-            T.calc(E.q[g], E.v[g], E.a[g], E.u[g], F[g])
+            calc(E.q[g], E.v[g], E.a[g], E.u[g], F[g])
             E.res[g] = T.res; E.pos[g] = T.pos; E.vel[g] = T.vel; E.J[g] = T.J; E.acc[g] = T.acc
             if deriv:
                 E.dq[g] = T.d_q; E.dv[g] = T.d_v; E.da[g] = T.d_a; E.dvel[g] = T.dvel_dq
                 E.dacc_q[g] = T.dacc_dq; E.dacc_v[g] = T.dacc_dv
-                for c in range(nc):
-                    E.dlam[g, :, c, :] = self._dlam_point(T.d_f[c])
+                E.df[g] = T.d_f
+        if deriv:  # d res / d (lam_n, lam_x-, lam_x+) from d res / d f_world
+            dn = E.df @ self.nvec
+            dt_ = E.df @ self.t
+            E.dlam = np.stack([dn, -dt_, dt_], axis=-1).transpose(0, 2, 1, 3)
         # transitions with an impact
         E.impact = {}
         for n, imp in enumerate(L.imp_idx):

@@ -29,7 +29,7 @@ class Settings:
         "toe roll" (D1, D3, D4 collapse to 1e-5 s).
     dt_bounds : (float, float), default (1e-5, 0.5)
         The paper's bounds on every time step dt_n (s).
-    transcription : str, default "endpoint"
+    transcription : str, default "index1"
         Which contact rows are imposed (see :mod:`amber_opt.nlp.contact`):
         ``"endpoint"`` (position and velocity at the ends of every
         Hermite-Simpson interval, rows implied by other rows left free) or
@@ -73,7 +73,7 @@ class Settings:
     pitch_range: tuple = (-0.15, 0.15)
     min_duration: tuple = (0.05, 0.05, 0.05, 0.0)
     dt_bounds: tuple = (1e-5, 0.5)
-    transcription: str = "endpoint"
+    transcription: str = "index1"
     base_x: tuple = (-1.0, 3.0)
     base_z: tuple = (0.5, 1.1)
     base_speed: float = 3.0

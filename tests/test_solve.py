@@ -1,0 +1,131 @@
+"""solve_gait: the contract, verify(), failure paths and bad input (tiny node counts)."""
+import numpy as np
+import pytest
+
+from amber_opt import Flat, GaitNLP, GaitResult, solve_gait, verify
+from amber_opt.terrain import Flat as _Flat
+
+TINY = (5, 5, 5, 3)
+FAST = dict(max_wall_time=120.0)
+
+
+@pytest.fixture(scope="session")
+def gait():
+    g = solve_gait(Flat(), seed=1, nodes=TINY, guess="structured", ipopt_options=FAST)
+    assert g.success, g.summary()
+    return g
+
+
+def test_contract_fields(gait):
+    M = sum(TINY)
+    assert gait.q.shape == (M, 9) and gait.v.shape == (M, 9) and gait.a.shape == (M, 9)
+    assert gait.u.shape == (M, 6) and gait.contact_forces.shape == (M, 4, 2)
+    assert gait.t.shape == (M,) and list(np.unique(gait.domain)) == [1, 2, 3, 4]
+    assert gait.status == "Solve_Succeeded" and gait.status_code == 0
+    assert gait.iterations > 0 and gait.solve_time > 0 and gait.max_violation < 1e-6
+    assert gait.dt.shape == (4,) and gait.nodes == TINY and gait.total_mass == pytest.approx(33.4)
+    assert gait.step_time == pytest.approx(gait.t[-1] - gait.t[0])
+    assert gait.speed == pytest.approx(gait.step_length / gait.step_time)
+    assert gait.cot > 0 and gait.seed == 1 and isinstance(gait.terrain, _Flat)
+    # a domain's first node shares the previous domain's last time; even spacing inside
+    starts = np.r_[0, np.cumsum(TINY)]
+    for n in range(1, 4):
+        assert gait.t[starts[n]] == pytest.approx(gait.t[starts[n] - 1])
+    for n in range(4):
+        assert np.allclose(np.diff(gait.t[starts[n]:starts[n + 1]]), gait.dt[n] / 2)
+    assert "COT" in gait.summary()
+
+
+def test_verify_solved_gait(gait):
+    rep = verify(gait)
+    assert rep.ok, str(rep)
+    assert rep["dynamics residual"].value < 1e-6
+
+
+def test_verify_catches_broken_gait(gait):
+    import copy
+    bad = copy.deepcopy(gait)
+    bad.u[:] = 0.0
+    rep = verify(bad)
+    assert not rep["dynamics residual"].passed and not rep.ok
+
+
+def test_save_load_roundtrip(gait, tmp_path):
+    p = gait.save(tmp_path / "g.npz")
+    h = GaitResult.load(p)
+    for k in ("x", "q", "v", "a", "u", "t", "contact_forces", "domain", "dt"):
+        assert np.array_equal(getattr(h, k), getattr(gait, k)), k
+    assert h.cot == gait.cot and h.status == gait.status and h.terrain == gait.terrain and h.nodes == gait.nodes
+    with pytest.raises(FileNotFoundError, match="path"):
+        GaitResult.load(tmp_path / "missing.npz")
+
+
+def test_warm_start(gait):
+    g2 = solve_gait(Flat(), nodes=TINY, initial_guess=gait, ipopt_options=FAST)
+    assert g2.success and g2.iterations < max(50, gait.iterations)
+    g3 = solve_gait(Flat(), nodes=TINY, initial_guess=gait.x, ipopt_options=dict(max_iter=3))
+    assert g3.seed is None
+
+
+def test_rank_at_converged_point(gait):
+    """Full row rank of the equality Jacobian (free columns) at a feasible point."""
+    import scipy.sparse as sp
+    nlp = GaitNLP(Flat(), nodes=TINY)
+    r, c = nlp.jacobianstructure()
+    A = sp.coo_matrix((nlp.jacobian(gait.x), (r, c)), shape=(nlp.m, nlp.n)).toarray()
+    E = A[np.ix_(nlp.cl == nlp.cu, nlp.lb < nlp.ub)]
+    E /= np.linalg.norm(E, axis=1)[:, None]
+    s = np.linalg.svd(E, compute_uv=False)
+    assert s[-1] > 1e-8 * s[0], f"smallest singular value {s[-1]:.2e}"
+
+
+def test_failure_is_a_result():
+    g = solve_gait(Flat(), seed=0, nodes=TINY, ipopt_options=dict(max_iter=5))
+    assert not g.success and g.status == "Maximum_Iterations_Exceeded" and g.status_code == -1
+    assert g.x.shape == (GaitNLP(Flat(), nodes=TINY).n,)
+
+
+def test_keyboard_interrupt_returns_iterate():
+    def progress(it, *args):
+        if it >= 3:
+            raise KeyboardInterrupt
+    g = solve_gait(Flat(), seed=0, nodes=TINY, progress=progress)
+    assert not g.success and g.status == "Interrupted" and g.iterations >= 3
+
+
+class _Exploding(_Flat):
+    def distance(self, px, pz):
+        raise ZeroDivisionError("boom in the terrain")
+
+    def __repr__(self):
+        return "_Exploding()"
+
+
+def test_callback_exception_surfaces():
+    with pytest.raises(RuntimeError, match="boom in the terrain"):
+        solve_gait(_Exploding(), seed=0, nodes=TINY)
+
+
+@pytest.mark.parametrize("kw, exc, word", [
+    (dict(terrain="flat"), TypeError, "terrain"),
+    (dict(nodes=(4, 5, 5, 3)), ValueError, "nodes"),
+    (dict(nodes=(5, 5, 5)), ValueError, "nodes"),
+    (dict(initial_guess=np.zeros(3)), ValueError, "initial_guess"),
+    (dict(ipopt_options={"no_such_option": 1}), ValueError, "ipopt_options"),
+    (dict(mu=0), ValueError, "mu"),
+    (dict(seed="x"), TypeError, "seed"),
+])
+def test_bad_input(kw, exc, word):
+    args = dict(terrain=Flat(), nodes=TINY)
+    args.update(kw)
+    with pytest.raises(exc, match=word):
+        solve_gait(**args)
+
+
+def test_ma57_clear_message():
+    try:
+        g = solve_gait(Flat(), seed=0, nodes=TINY, ipopt_options=dict(linear_solver="ma57", max_iter=2))
+    except ValueError as e:
+        assert "ma57" in str(e) and "mumps" in str(e)
+    else:  # HSL installed here
+        assert g.status_code in (0, -1)

@@ -161,6 +161,7 @@ class _Callbacks:
         self.interrupted = False
         self.t_callbacks = 0.0
         self.progress = progress
+        self.last = (float("nan"),) * 3
 
     def _wrap(self, fun, x, fallback):
         if self.exc is not None or self.interrupted:
@@ -196,6 +197,7 @@ class _Callbacks:
     def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                      regularization_size, alpha_du, alpha_pr, ls_trials):
         self.iterations = iter_count
+        self.last = (float(inf_pr), float(inf_du), float(mu))
         if regularization_size > 0:
             self.regularized += 1
         if alg_mod == 1:
@@ -222,7 +224,8 @@ def _check_guess(initial_guess, n):
 
 def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess=None,
                ipopt_options: dict | None = None, robot: RobotModel | None = None,
-               guess: str = "rand", scaling: bool = True, progress=None, **settings) -> GaitResult:
+               guess: str = "rand", scaling: bool = True, progress=None, stages=None,
+               **settings) -> GaitResult:
     """Solve one periodic walking step on ``terrain`` from a seeded random guess.
 
     Parameters
@@ -242,6 +245,12 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     scaling : bool
         Use :meth:`GaitNLP.scaling` (IPOPT user scaling).
     progress : callable(iter, obj, inf_pr, inf_du), optional
+    stages : list of dict, optional
+        Preliminary solves, each a dict of setting overrides (e.g.
+        ``[{"band_position": 1e-3, "band_velocity": 1e-2}]``); each stage
+        warm-starts the next, the last solve uses ``settings``. Iterations and
+        time are summed; the status is the final solve's. A preliminary stage
+        that fails still hands its iterate on.
     **settings
         NLP settings (:class:`amber_opt.nlp.Settings`).
 
@@ -251,6 +260,26 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         Never raises for a solver failure: ``success`` is False and ``status``
         holds IPOPT's status.
     """
+    if stages:
+        if not isinstance(stages, (list, tuple)) or not all(isinstance(st, dict) for st in stages):
+            raise TypeError(f"stages: expected a list of dicts of settings, got {stages!r}")
+        x, its, tim, hist = initial_guess, 0, 0.0, []
+        for k, st in enumerate(stages):
+            kw = dict(settings); kw.update(st)
+            g = solve_gait(terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
+                           robot=robot, guess=guess, scaling=scaling, progress=progress, **kw)
+            its += g.iterations; tim += g.solve_time
+            hist.append(dict(settings=st, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
+            x = g.x
+            if g.status == "Interrupted":
+                return g
+        g = solve_gait(terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
+                       robot=robot, guess=guess, scaling=scaling, progress=progress, **settings)
+        hist.append(dict(settings={}, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
+        g.iterations += its; g.solve_time += tim
+        g.seed = int(seed) if initial_guess is None else None
+        g.stats["stages"] = hist
+        return g
     import cyipopt
 
     terrain = Flat() if terrain is None else terrain
@@ -280,7 +309,14 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         try:
             prob.add_option(k, v)
         except TypeError:
-            raise ValueError(f"ipopt_options: IPOPT rejected option {k}={v!r}") from None
+            # IPOPT's real-valued options reject Python ints (e.g. tol=1): retry as float
+            try:
+                if isinstance(v, int) and not isinstance(v, bool):
+                    prob.add_option(k, float(v))
+                else:
+                    raise TypeError
+            except TypeError:
+                raise ValueError(f"ipopt_options: IPOPT rejected option {k}={v!r}") from None
     t0 = time.perf_counter()
     x, info = prob.solve(x0)
     elapsed = time.perf_counter() - t0
@@ -294,7 +330,8 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     if cb.interrupted:
         status = "Interrupted"
     stats = dict(regularized_iterations=cb.regularized, restoration_iterations=cb.restoration,
-                 callback_time=cb.t_callbacks)
+                 callback_time=cb.t_callbacks, final_inf_pr=cb.last[0], final_inf_du=cb.last[1],
+                 final_mu=cb.last[2])
     return build_result(nlp, x, success=(code == 0 and not cb.interrupted), status=status, status_code=code,
                         iterations=cb.iterations, solve_time=elapsed, seed=int(seed) if initial_guess is None else None,
                         ipopt_options=opts, stats=stats)

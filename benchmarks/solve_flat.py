@@ -34,16 +34,17 @@ def _parse_kv(items):
     return out
 
 
-def run_one(seed, nodes, guess, settings, ipopt):
+def run_one(seed, nodes, guess, settings, ipopt, stages=None):
     single_thread_env()
     from amber_opt import Flat, solve_gait, verify
-    g = solve_gait(Flat(), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, **settings)
+    g = solve_gait(Flat(), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, stages=stages, **settings)
     rep = verify(g) if g.success else None
     return dict(seed=seed, success=g.success, status=g.status, iterations=g.iterations, solve_time=g.solve_time,
                 cot=g.cot, dt=list(map(float, g.dt)), durations=list(map(float, g.durations)),
                 step_time=g.step_time, speed=g.speed, step_length=g.step_length,
                 callback_time=g.stats.get("callback_time"), regularized=g.stats.get("regularized_iterations"),
                 restoration=g.stats.get("restoration_iterations"), max_violation=g.max_violation,
+                final_inf_pr=g.stats.get("final_inf_pr"), final_inf_du=g.stats.get("final_inf_du"),
                 family=bool(g.success and min(g.durations[:3]) >= 0.05 - 1e-6),
                 verify_ok=None if rep is None else rep.ok,
                 verify={c.name: c.value for c in rep.checks} if rep else None)
@@ -59,20 +60,23 @@ def main(argv=None):
     p.add_argument("--set", nargs="*", default=[], help="NLP settings key=value")
     p.add_argument("--ipopt", nargs="*", default=[], help="IPOPT options key=value")
     p.add_argument("--tag", default="default")
+    p.add_argument("--stage", nargs="*", default=[], action="append",
+                   help="a preliminary stage: settings key=value (repeat --stage for more)")
     a = p.parse_args(argv)
     print(header())
     nodes = tuple(int(k) for k in a.nodes.split(","))
     settings, ipopt = _parse_kv(a.set), _parse_kv(a.ipopt)
-    print(f"settings: {settings}  ipopt: {ipopt}  guess: {a.guess}  nodes: {nodes}")
+    print(f"settings: {settings}  ipopt: {ipopt}  guess: {a.guess}  nodes: {nodes}  stages: {a.stage}")
     out = Path(__file__).resolve().parent / "results" / f"solve_flat_{a.tag}.jsonl"
     rows = []
     t0 = time.time()
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     with ProcessPoolExecutor(a.workers) as ex:
-        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt): s for s in seeds}
+        stages = [_parse_kv(st) for st in a.stage] or None
+        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt, stages): s for s in seeds}
         for f in as_completed(futs):
             r = f.result()
-            r.update(tag=a.tag, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes))
+            r.update(tag=a.tag, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes), stages=a.stage)
             rows.append(r)
             with out.open("a") as fh:
                 fh.write(json.dumps(r) + "\n")

@@ -242,8 +242,9 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     robot : RobotModel, optional
     guess : {"rand", "uniform"}
         Kind of random guess (:meth:`GaitNLP.random_guess`).
-    scaling : bool
-        Use :meth:`GaitNLP.scaling` (IPOPT user scaling).
+    scaling : bool or str
+        Use :meth:`GaitNLP.scaling` (IPOPT user scaling): True or "basic", "band";
+        False for IPOPT's own gradient-based scaling.
     progress : callable(iter, obj, inf_pr, inf_du), optional
     stages : list of dict, optional
         Preliminary solves, each a dict of setting overrides (e.g.
@@ -300,7 +301,7 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     cb = _Callbacks(nlp, progress)
     prob = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=cb, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
     if scaling:
-        so, xs, gs = nlp.scaling()
+        so, xs, gs = nlp.scaling("basic" if scaling is True else scaling)
         prob.set_problem_scaling(so, xs, gs)
         opts.setdefault("nlp_scaling_method", "user-scaling")
         if opts["nlp_scaling_method"] is None:

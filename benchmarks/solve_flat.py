@@ -34,10 +34,11 @@ def _parse_kv(items):
     return out
 
 
-def run_one(seed, nodes, guess, settings, ipopt, stages=None):
+def run_one(seed, nodes, guess, settings, ipopt, stages=None, scaling=True):
     single_thread_env()
     from amber_opt import Flat, solve_gait, verify
-    g = solve_gait(Flat(), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, stages=stages, **settings)
+    g = solve_gait(Flat(), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, stages=stages,
+                   scaling=scaling, **settings)
     rep = verify(g) if g.success else None
     return dict(seed=seed, success=g.success, status=g.status, iterations=g.iterations, solve_time=g.solve_time,
                 cot=g.cot, dt=list(map(float, g.dt)), durations=list(map(float, g.durations)),
@@ -60,6 +61,7 @@ def main(argv=None):
     p.add_argument("--set", nargs="*", default=[], help="NLP settings key=value")
     p.add_argument("--ipopt", nargs="*", default=[], help="IPOPT options key=value")
     p.add_argument("--tag", default="default")
+    p.add_argument("--scaling", default="basic", help="basic | band | none")
     p.add_argument("--stage", nargs="*", default=[], action="append",
                    help="a preliminary stage: settings key=value (repeat --stage for more)")
     a = p.parse_args(argv)
@@ -73,10 +75,12 @@ def main(argv=None):
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     with ProcessPoolExecutor(a.workers) as ex:
         stages = [_parse_kv(st) for st in a.stage] or None
-        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt, stages): s for s in seeds}
+        sc = False if a.scaling == "none" else a.scaling
+        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt, stages, sc): s for s in seeds}
         for f in as_completed(futs):
             r = f.result()
-            r.update(tag=a.tag, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes), stages=a.stage)
+            r.update(tag=a.tag, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes), stages=a.stage,
+                     scaling=a.scaling)
             rows.append(r)
             with out.open("a") as fh:
                 fh.write(json.dumps(r) + "\n")

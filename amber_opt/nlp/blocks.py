@@ -298,6 +298,34 @@ class PowerSlack(Block):
         return J.ravel()
 
 
+class PowerSplit(Block):
+    """Power slack split for |u_i v_i| (Eqs. 9-11): ``p+_i - p-_i - u_i v_i = 0``
+    per actuator per node, ``p+, p- >= 0``; the cost ``p+ + p-`` makes one of
+    them zero at the optimum, so ``p+ + p- = |u_i v_i|``."""
+
+    name, equation = "power_split", "Eqs. 9-11"
+
+    def __init__(self, L, actuated):
+        self.L, self.act = L, np.asarray(actuated)
+        nu = L.nu
+        r = np.repeat(np.arange(nu), 4)
+        cols = []
+        for i in range(nu):
+            cols += [L.sl_s.start + 2 * i, L.sl_s.start + 2 * i + 1, L.sl_u.start + i, L.sl_v.start + self.act[i]]
+        self.jr, self.jc = _grid(L.node_off, nu, r, np.array(cols))
+        self.rows = L.N * nu
+        self.cl = np.zeros(self.rows)
+        self.cu = np.zeros(self.rows)
+
+    def values(self, E):
+        return (E.s[:, 0::2] - E.s[:, 1::2] - E.u * E.v[:, self.act]).ravel()
+
+    def jac(self, E):
+        u, va = E.u, E.v[:, self.act]
+        one = np.ones_like(u)
+        return np.stack([one, -one, -va, -u], 2).ravel()
+
+
 # ------------------------------------------------------------ Eqs. 7 and 8
 class Transition(Block):
     """Boundary between domain n and the next (Eq. 7), or the periodic map (Eq. 8).

@@ -87,7 +87,11 @@ def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
         u = np.clip(T_.res[r.actuated], -nlp.umax, nlp.umax)
         X[g, L.sl_u] = u
         X[g, L.sl_lam] = lam.ravel()
-        X[g, L.sl_s] = np.abs(u * V[g, r.actuated])
+        pw = u * V[g, r.actuated]
+        if L.power_slacks == 2:
+            X[g, L.sl_s] = np.stack([np.maximum(pw, 0), np.maximum(-pw, 0)], 1).ravel()
+        else:
+            X[g, L.sl_s] = np.abs(pw)
         R = np.stack([nlp.t, nlp.nvec])
         X[g, L.sl_gam] = (T_.vel @ R.T).ravel()
     x[L.node_off[:, None] + np.arange(L.node_size)[None, :]] = X

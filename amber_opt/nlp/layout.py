@@ -7,7 +7,8 @@ Order (node by node, so the Jacobian is banded)::
             q (nq) | v (nv) | a (nv) | u (nu)
             | lam (nc x 3: lam_n, lam_x-, lam_x+ per point, Eq. 13)
             | gamma (nc x 2: gamma_t, gamma_n per point, Eqs. 13-15)
-            | s (nu: power slacks, s_i >= |u_i v_i|, Eqs. 9-11)
+            | s (power slacks, Eqs. 9-11: "split": 2 nu entries p+_1, p-_1, p+_2, ...
+                 with p+ - p- = u_i v_i; "abs": nu entries s_i >= |u_i v_i|)
         dt_n                                       (time step of Eq. 3)
         dF of transition n (2 per impulse point: dF_t, dF_n), if it has an impact
     d                                              (COM travel over the step, Eq. 8)
@@ -30,6 +31,7 @@ class Layout:
     nc: int
     nodes: tuple          # nodes per domain
     impulse_points: tuple  # per transition: tuple of contact indices
+    power_slacks: int = 1  # slacks per actuator: 1 ("abs") or 2 ("split": p+, p-)
 
     def __post_init__(self):
         nq, nv, nu, nc = self.nq, self.nv, self.nu, self.nc
@@ -40,7 +42,7 @@ class Layout:
         self.sl_u = slice(o, o + nu); o += nu
         self.sl_lam = slice(o, o + 3 * nc); o += 3 * nc
         self.sl_gam = slice(o, o + 2 * nc); o += 2 * nc
-        self.sl_s = slice(o, o + nu); o += nu
+        self.sl_s = slice(o, o + self.power_slacks * nu); o += self.power_slacks * nu
         self.node_size = o
         node_off, dom, loc, dt_idx, imp_idx = [], [], [], [], []
         o = 0

@@ -117,14 +117,16 @@ class GaitNLP:
         self.terms = NodeTerms(r, with_acceleration=self.index1)
         self.t, self.nvec = self.terrain.frame()
         self._impulse_points = self._find_impulse_points()
-        self.layout = L = Layout(r.nq, r.nv, r.nu, r.nc, self.nodes, self._impulse_points)
+        self.layout = L = Layout(r.nq, r.nv, r.nu, r.nc, self.nodes, self._impulse_points,
+                                 power_slacks=2 if self.settings.power == "split" else 1)
         self.n = L.n
         masks = self._probe_masks()
         self.masks = masks
         nd = len(self.seq)
         self.blocks = [B.Collocation(L), B.Dynamics(L, masks, self.t, self.nvec),
                        B.FrictionCone(L, self.settings.mu), B.ContactDistance(L, masks, self.terrain),
-                       B.ContactVelocity(L, masks, self.t, self.nvec), B.PowerSlack(L, r.actuated)]
+                       B.ContactVelocity(L, masks, self.t, self.nvec),
+                       B.PowerSplit(L, r.actuated) if self.settings.power == "split" else B.PowerSlack(L, r.actuated)]
         if self.index1:
             self.blocks.append(B.ContactAcceleration(L, masks, self.t, self.nvec))
         for n in range(nd):
@@ -220,7 +222,8 @@ class GaitNLP:
         lb[idx(L.sl_a)] = -s.accel_max; ub[idx(L.sl_a)] = s.accel_max
         umax = r.torque_limit if s.torque_max is None else np.full(nu, s.torque_max)
         lb[idx(L.sl_u)] = -umax; ub[idx(L.sl_u)] = umax
-        lb[idx(L.sl_s)] = 0.0; ub[idx(L.sl_s)] = umax * vmax[r.actuated]
+        pmax = umax * vmax[r.actuated]
+        lb[idx(L.sl_s)] = 0.0; ub[idx(L.sl_s)] = np.repeat(pmax, L.power_slacks)
         self.umax, self.vmax = umax, vmax
         fmax = s.force_max * r.weight
         # contact modes and transcription
@@ -473,8 +476,12 @@ class GaitNLP:
             raise ValueError(f"kind: expected 'rand', 'uniform' or 'structured', got {kind!r}")
         return np.clip(x, lb, ub)
 
-    def scaling(self):
+    def scaling(self, kind: str = "basic"):
         """Typical magnitudes for IPOPT's user scaling: (obj, x_scaling, g_scaling).
+
+        ``kind="basic"``: the sizes below. ``kind="band"``: also scale the
+        contact distance and acceleration rows and the gammas of the index1
+        transcription by their drift bands, so a band is O(1) for IPOPT.
 
         IPOPT works with ``x_scaling * x`` and ``g_scaling * g``: we divide each
         variable and row by its typical size (forces by m g, torques by 20 N m,
@@ -492,13 +499,22 @@ class GaitNLP:
             for it, inn in imp.values():
                 xs[[it, inn]] = 1.0 / (0.1 * mg)
         gs = np.ones(self.m)
-        rowtyp = {"dynamics": 0.1 * mg, "friction_cone": mg, "power_slack": 20.0}
+        rowtyp = {"dynamics": 0.1 * mg, "friction_cone": mg, "power_slack": 20.0, "power_split": 20.0}
         for b in self.blocks:
             o0, o1 = self.row_offsets[b.name]
             if b.name in rowtyp:
                 gs[o0:o1] = 1.0 / rowtyp[b.name]
             elif isinstance(b, B.Transition) and b.impact:
                 gs[o0 + b.v_row0:o0 + b.v_row0 + r.nv] = 1.0 / (0.1 * mg * 0.1)
+        if kind == "band" and self.index1:
+            st = self.settings
+            o0, o1 = self.row_offsets["contact_distance"]
+            gs[o0:o1] = 1.0 / (10 * st.band_position)
+            xs[L.idx(L.sl_gam)] = 1.0 / (10 * st.band_velocity)
+            o0, o1 = self.row_offsets["contact_velocity"]
+            gs[o0:o1] = 1.0 / (10 * st.band_velocity)
+        elif kind not in ("basic", "band"):
+            raise ValueError(f"scaling: expected 'basic' or 'band', got {kind!r}")
         return 10.0, xs, gs
 
     def summary(self) -> dict:

@@ -38,6 +38,12 @@ class Settings:
         point, position only at guards, velocity only after a strike, and
         drift bands ``band_position`` / ``band_velocity`` on position and
         velocity at every active node).
+    power : str, default "split"
+        How |u_i v_i| of Eq. 9 enters: ``"split"``: ``p+ - p- = u_i v_i``
+        with ``p+, p- >= 0`` and cost ``p+ + p-`` (the slack split the paper
+        uses for friction; LICQ holds where u = v = 0); ``"abs"``: one slack,
+        ``s >= u_i v_i`` and ``s >= -u_i v_i`` (both rows share one gradient
+        where u = v = 0, so LICQ fails there).
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
@@ -86,6 +92,7 @@ class Settings:
     gamma_max: float = 10.0
     travel_max: float = 3.0
     anchor: str = "l_toe"
+    power: str = "split"
     band_position: float = 1e-4
     band_velocity: float = 1e-3
 
@@ -109,6 +116,8 @@ class Settings:
             pos(n)
         if self.transcription not in TRANSCRIPTIONS:
             raise ValueError(f"transcription: expected one of {TRANSCRIPTIONS}, got {self.transcription!r}")
+        if self.power not in ("split", "abs"):
+            raise ValueError(f"power: expected 'split' or 'abs', got {self.power!r}")
         lo, hi = self.dt_bounds
         if not (0 < lo < hi):
             raise ValueError(f"dt_bounds: expected 0 < lo < hi, got {self.dt_bounds!r}")

@@ -146,6 +146,16 @@ class NodeTerms:
                 self._jtf_dq(c, Jc, fc, self.d_q, -1.0)
         return self
 
+    def kinematics(self, q) -> "NodeTerms":
+        """Contact positions and Jacobians only (``pos``, ``J``), at q."""
+        m, d = self.robot.model, self.data
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        for c, fid in enumerate(self.robot.contact_frame_ids):
+            self.J[c] = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
+            self.pos[c] = d.oMf[fid].translation[_XZ]
+        return self
+
     def calc_values(self, q, v, a, u, f) -> "NodeTerms":
         """Values only (res, pos, J, vel, acc), no derivatives: for constraint
         evaluations, which IPOPT makes about three times as often as Jacobians."""

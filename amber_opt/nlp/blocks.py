@@ -511,3 +511,81 @@ class ContactAcceleration(Block):
         for c, r in self._order:
             parts += [DQ[:, c, r][:, self.Maq[c]], DV[:, c, r][:, self.Mav[c]], DA[:, c, r][:, self.Mj[c]]]
         return np.concatenate(parts, axis=1).ravel()
+
+
+# --------------------------------------------------- Eq. 16 between nodes
+def _hermite_weights(s):
+    """Cubic Hermite basis at fraction s: weights of q0, h v0, q1, h v1."""
+    return (2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2)
+
+
+class MidpointDistance(Block):
+    """Terrain distance (Eq. 16) of every contact point between adjacent nodes,
+    at fractions ``s`` of the cubic Hermite of q with v that the collocation
+    implies (``h = dt_n / 2`` the node spacing)::
+
+        q(s) = H00(s) q_0 + H10(s) h v_0 + H01(s) q_1 + H11(s) h v_1
+
+    ``>= 0`` where the point is inactive at both nodes (no penetration between
+    nodes: a swing toe skimming the ground dipped 0.375 mm below it between
+    nodes with node rows only, 0.135 mm with s = 1/2 only), free elsewhere.
+    Rows are ordered (pair, fraction, point)."""
+
+    name, equation = "midpoint_distance", "Eq. 16 (between nodes)"
+
+    def __init__(self, L, masks, terrain, fractions=(0.25, 0.5, 0.75)):
+        self.L, self.terrain = L, terrain
+        self.fr = np.asarray(fractions, float)
+        nc = L.nc
+        pairs, dts = [], []
+        for n, nodes in enumerate(L.domain_nodes):
+            for k in range(len(nodes) - 1):
+                pairs.append((nodes[k], nodes[k + 1]))
+                dts.append(L.dt_idx[n])
+        pairs = np.array(pairs)
+        S = len(self.fr)
+        # one "sample" per (pair, fraction)
+        self.pairs = np.repeat(pairs, S, axis=0)
+        self.dt_cols = np.repeat(np.array(dts), S)
+        self.s = np.tile(self.fr, len(pairs))
+        self.W = np.stack(_hermite_weights(self.s), axis=1)  # (P, 4)
+        P = len(self.pairs)
+        self.Mj = masks["J"]
+        off = L.node_off[self.pairs]
+        q0, v0 = L.sl_q.start, L.sl_v.start
+        jr, jc = [], []
+        for c in range(nc):
+            cols = np.nonzero(self.Mj[c])[0]
+            rows = np.arange(P) * nc + c
+            for base, sl0 in ((0, q0), (0, v0), (1, q0), (1, v0)):
+                jr.append(np.repeat(rows, len(cols)))
+                jc.append((off[:, base:base + 1] + sl0 + cols[None, :]).ravel())
+            jr.append(rows); jc.append(self.dt_cols)
+        self.jr, self.jc = np.concatenate(jr), np.concatenate(jc)
+        self.rows = P * nc
+        self.cl = np.zeros(self.rows)
+        self.cu = np.full(self.rows, INF)
+
+    def qmid(self, E):
+        a, b = self.pairs[:, 0], self.pairs[:, 1]
+        h = (E.x[self.dt_cols] / 2)[:, None]
+        W = self.W
+        return W[:, 0:1] * E.q[a] + W[:, 1:2] * h * E.v[a] + W[:, 2:3] * E.q[b] + W[:, 3:4] * h * E.v[b]
+
+    def values(self, E):
+        return self.terrain.distance(E.mid_pos[..., 0], E.mid_pos[..., 1]).ravel()
+
+    def jac(self, E):
+        gx, gz = self.terrain.distance_grad(E.mid_pos[..., 0], E.mid_pos[..., 1])  # (P, nc)
+        G = gx[..., None] * E.mid_J[:, :, 0, :] + gz[..., None] * E.mid_J[:, :, 1, :]  # (P, nc, nv)
+        a, b = self.pairs[:, 0], self.pairs[:, 1]
+        h = (E.x[self.dt_cols] / 2)[:, None]
+        W = self.W
+        dqdt = (W[:, 1:2] * E.v[a] + W[:, 3:4] * E.v[b]) / 2  # d q(s) / d dt
+        flat = []
+        for c in range(self.L.nc):
+            Gc = G[:, c][:, self.Mj[c]]
+            flat += [(W[:, 0:1] * Gc).ravel(), (W[:, 1:2] * h * Gc).ravel(),
+                     (W[:, 2:3] * Gc).ravel(), (W[:, 3:4] * h * Gc).ravel(),
+                     (G[:, c] * dqdt).sum(axis=1)]
+        return np.concatenate(flat)

@@ -129,6 +129,8 @@ class GaitNLP:
                        B.PowerSplit(L, r.actuated) if self.settings.power == "split" else B.PowerSlack(L, r.actuated)]
         if self.index1:
             self.blocks.append(B.ContactAcceleration(L, masks, self.t, self.nvec))
+        if self.settings.midpoint_clearance:
+            self.blocks.append(B.MidpointDistance(L, masks, self.terrain))
         for n in range(nd):
             nxt = self.seq.next_domain(n)
             periodic = self.seq.transitions[n].relabel
@@ -338,6 +340,10 @@ class GaitNLP:
                 lo_, hi_ = phi_lo.ravel(), phi_hi.ravel()
             elif isinstance(blk, B.ContactAcceleration):
                 lo_, hi_ = acc_lo.ravel(), acc_hi.ravel()
+            elif isinstance(blk, B.MidpointDistance):
+                a, b_ = blk.pairs[:, 0], blk.pairs[:, 1]
+                both = (self.modes[a] == INACTIVE) & (self.modes[b_] == INACTIVE)
+                lo_ = np.where(both, 0.0, -INF).ravel(); hi_ = np.full(blk.rows, INF)
             cl.append(lo_); cu.append(hi_)
         self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
 
@@ -377,6 +383,15 @@ class GaitNLP:
             dn = E.df @ self.nvec
             dt_ = E.df @ self.t
             E.dlam = np.stack([dn, -dt_, dt_], axis=-1).transpose(0, 2, 1, 3)
+        mid = next((b for b in self.blocks if isinstance(b, B.MidpointDistance)), None)
+        if mid is not None:
+            Qm = mid.qmid(E)
+            P_ = len(Qm)
+            E.mid_pos = np.empty((P_, nc, 2)); E.mid_J = np.empty((P_, nc, 2, nv))
+            for i in range(P_):
+                T.kinematics(Qm[i])
+                E.mid_pos[i] = T.pos; E.mid_J[i] = T.J
+            # the node-level arrays hold the last node's values again below where needed
         # transitions with an impact
         E.impact = {}
         for n, imp in enumerate(L.imp_idx):

@@ -44,6 +44,9 @@ class Settings:
         uses for friction; LICQ holds where u = v = 0); ``"abs"``: one slack,
         ``s >= u_i v_i`` and ``s >= -u_i v_i`` (both rows share one gradient
         where u = v = 0, so LICQ fails there).
+    midpoint_clearance : bool, default True
+        Impose Eq. 16 (``Phi >= 0``) also halfway between adjacent nodes, on
+        the cubic Hermite of q with v, for points inactive at both nodes.
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
@@ -93,6 +96,7 @@ class Settings:
     travel_max: float = 3.0
     anchor: str = "l_toe"
     power: str = "split"
+    midpoint_clearance: bool = True
     band_position: float = 1e-4
     band_velocity: float = 1e-3
 

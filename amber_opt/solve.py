@@ -360,8 +360,9 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
     """Turn a solution vector of ``nlp`` into a GaitResult."""
     x = np.asarray(x, float)
     L, r = nlp.layout, nlp.robot
-    g = nlp.constraints(x)
-    viol = np.maximum(0, np.maximum(nlp.cl - g, g - nlp.cu))
+    g = nlp.constraints_all(x)
+    cl, cu = nlp.bounds_all()
+    viol = np.maximum(0, np.maximum(cl - g, g - cu))
     bviol = np.maximum(0, np.maximum(nlp.lb - x, x - nlp.ub))
     max_violation = float(max(viol.max(initial=0), bviol.max(initial=0)))
     U = nlp.unpack(x)

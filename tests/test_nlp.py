@@ -16,20 +16,21 @@ def small():
 
 
 def dense_jac(nlp, x):
-    r, c = nlp.jacobianstructure()
-    return sp.coo_matrix((nlp.jacobian(x), (r, c)), shape=(nlp.m, nlp.n)).toarray()
+    """The full Jacobian of every block row (bounded or not)."""
+    r, c = nlp.jacobianstructure_all()
+    return sp.coo_matrix((nlp.jacobian_all(x), (r, c)), shape=(nlp.m_all, nlp.n)).toarray()
 
 
 def check_jacobian(nlp, x, cols=None):
     A = dense_jac(nlp, x)
     cols = np.arange(nlp.n) if cols is None else cols
     h = 1e-6
-    D = np.zeros((nlp.m, len(cols)))
+    D = np.zeros((nlp.m_all, len(cols)))
     for j, i in enumerate(cols):
         e = np.zeros(nlp.n); e[i] = h * max(1.0, abs(x[i]))
-        D[:, j] = (nlp.constraints(x + e) - nlp.constraints(x - e)) / (2 * e[i])
-    r, c = nlp.jacobianstructure()
-    pat = np.zeros((nlp.m, nlp.n), bool); pat[r, c] = True
+        D[:, j] = (nlp.constraints_all(x + e) - nlp.constraints_all(x - e)) / (2 * e[i])
+    r, c = nlp.jacobianstructure_all()
+    pat = np.zeros((nlp.m_all, nlp.n), bool); pat[r, c] = True
     rowscale = np.maximum(1.0, np.abs(A).max(axis=1))[:, None]
     err = np.abs(A[:, cols] - D) / rowscale
     # per block, so a failure names the equation
@@ -37,8 +38,14 @@ def check_jacobian(nlp, x, cols=None):
         o0, o1 = nlp.row_offsets[blk.name]
         if o1 > o0:
             assert err[o0:o1].max() < 1e-6, f"{blk.name} ({blk.equation}): FD error {err[o0:o1].max():.2e}"
-    outside = np.abs(D[~pat[:, cols]]) / np.broadcast_to(rowscale, (nlp.m, len(cols)))[~pat[:, cols]]
+    outside = np.abs(D[~pat[:, cols]]) / np.broadcast_to(rowscale, (nlp.m_all, len(cols)))[~pat[:, cols]]
     assert outside.size == 0 or outside.max() < 1e-6, f"FD nonzero outside the pattern: {outside.max():.2e}"
+    # what IPOPT sees is the bounded subset, consistently
+    r2, c2 = nlp.jacobianstructure()
+    B = sp.coo_matrix((nlp.jacobian(x), (r2, c2)), shape=(nlp.m, nlp.n)).toarray()
+    cl, cu = nlp.bounds_all()
+    keep = np.isfinite(cl) | np.isfinite(cu)
+    assert np.array_equal(B, A[keep]) and np.array_equal(nlp.constraints(x), nlp.constraints_all(x)[keep])
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -77,6 +84,8 @@ def test_pattern_fixed_and_unique(small):
     assert np.array_equal(r, r2) and np.array_equal(c, c2)
     assert len(small.jacobian(small.random_guess(0))) == len(small.jacobian(small.random_guess(1))) == len(r)
     assert r.max() < small.m and c.max() < small.n
+    ra, ca = small.jacobianstructure_all()
+    assert len(set(zip(ra.tolist(), ca.tolist()))) == len(ra)
 
 
 def test_ramp_zero_is_flat():
@@ -101,21 +110,22 @@ def test_modes_by_bounds(small):
         last = k == L.nodes[n] - 1
         for c, name in enumerate(nlp.robot.contact_frames):
             row = o_phi + g * 4 + c
+            cl, cu = nlp.bounds_all()
             if name in expected[n]:
                 assert nlp.modes[g, c] == ACTIVE
                 assert np.all(nlp.lb[lam[g, c]] == 0) and np.all(nlp.ub[lam[g, c]] > 0)
-                assert nlp.cl[row] == nlp.cu[row] == 0
+                assert cl[row] == cu[row] == 0
                 assert np.all(nlp.lb[gam[g, c]] == 0) and np.all(nlp.ub[gam[g, c]] == 0)
             elif last and guards.get(n) == name:
                 assert nlp.modes[g, c] == GUARD
                 assert np.all(nlp.lb[lam[g, c]] == 0) and np.all(nlp.ub[lam[g, c]] == 0)
-                assert nlp.cl[row] == nlp.cu[row] == 0
+                assert cl[row] == cu[row] == 0
                 assert nlp.ub[gam[g, c, 1]] == 0 and nlp.lb[gam[g, c, 1]] < 0
                 assert nlp.lb[gam[g, c, 0]] < 0 < nlp.ub[gam[g, c, 0]]
             else:
                 assert nlp.modes[g, c] == INACTIVE
                 assert np.all(nlp.ub[lam[g, c]] == 0)
-                assert nlp.cl[row] == 0 and nlp.cu[row] == np.inf
+                assert cl[row] == 0 and cu[row] == np.inf
                 assert np.all(nlp.lb[gam[g, c]] < 0) and np.all(nlp.ub[gam[g, c]] > 0)
 
 
@@ -130,7 +140,8 @@ def test_same_rows_every_domain(small):
 
 def equality_rank(nlp, x):
     A = dense_jac(nlp, x)
-    eq = nlp.cl == nlp.cu
+    cl, cu = nlp.bounds_all()
+    eq = cl == cu
     free = nlp.lb < nlp.ub
     E = A[np.ix_(eq, free)]
     E = E / np.maximum(1e-300, np.linalg.norm(E, axis=1))[:, None]
@@ -191,4 +202,5 @@ def test_summary(small):
     s = small.summary()
     assert s["variables"] == small.n and s["free_variables"] < small.n
     assert s["equality"] + s["inequality"] == s["constraints"]
-    assert sum(s["rows_per_block"].values()) == small.m
+    assert sum(s["rows_per_block"].values()) == small.m_all
+    assert sum(s["rows_per_block_bounded"].values()) == small.m

@@ -72,7 +72,7 @@ def test_rank_at_converged_point(gait):
     import scipy.sparse as sp
     nlp = GaitNLP(Flat(), nodes=TINY)
     r, c = nlp.jacobianstructure()
-    A = sp.coo_matrix((nlp.jacobian(gait.x), (r, c)), shape=(nlp.m, nlp.n)).toarray()
+    A = sp.coo_matrix((nlp.jacobian(gait.x), (r, c)), shape=(nlp.m, nlp.n)).toarray()  # bounded rows
     E = A[np.ix_(nlp.cl == nlp.cu, nlp.lb < nlp.ub)]
     E /= np.linalg.norm(E, axis=1)[:, None]
     s = np.linalg.svd(E, compute_uv=False)

@@ -151,6 +151,19 @@ class GaitNLP:
         self._cols = np.concatenate(cols).astype(np.int64)
         self.nnz = len(self._rows)
         self._bounds()
+        # rows with no finite bound constrain nothing: every block keeps them (same
+        # rows in every domain), but IPOPT is given only the bounded ones
+        self._cl_all, self._cu_all = self.cl, self.cu
+        self.m_all = self.m
+        self._keep = np.isfinite(self._cl_all) | np.isfinite(self._cu_all)
+        self._keep_nz = self._keep[self._rows]
+        new_index = np.cumsum(self._keep) - 1
+        self._rows_all, self._cols_all = self._rows, self._cols
+        self._rows = new_index[self._rows_all[self._keep_nz]]
+        self._cols = self._cols_all[self._keep_nz]
+        self.cl, self.cu = self._cl_all[self._keep], self._cu_all[self._keep]
+        self.m = int(self._keep.sum())
+        self.nnz = len(self._rows)
         self._cache_key = None
         self._cache_deriv = False
         self._E = None
@@ -451,16 +464,32 @@ class GaitNLP:
         g[L.d_idx] = -self.energy(x) / (mgd * x[L.d_idx])
         return g
 
-    def constraints(self, x):
+    def constraints_all(self, x):
+        """Every block's rows, bounded or not (``row_offsets`` index into this)."""
         E = self._eval(x, deriv=False)
         return np.concatenate([blk.values(E) for blk in self.blocks])
+
+    def jacobian_all(self, x):
+        """Values of the full pattern ``jacobianstructure_all()``."""
+        E = self._eval(x, deriv=True)
+        return np.concatenate([blk.jac(E) for blk in self.blocks])
+
+    def jacobianstructure_all(self):
+        return self._rows_all, self._cols_all
+
+    def bounds_all(self):
+        """(cl, cu) of every block row."""
+        return self._cl_all, self._cu_all
+
+    def constraints(self, x):
+        """The bounded rows (what IPOPT sees), in block order."""
+        return self.constraints_all(x)[self._keep]
 
     def jacobianstructure(self):
         return self._rows, self._cols
 
     def jacobian(self, x):
-        E = self._eval(x, deriv=True)
-        return np.concatenate([blk.jac(E) for blk in self.blocks])
+        return self.jacobian_all(x)[self._keep_nz]
 
     # ------------------------------------------------------------- helpers
     def unpack(self, x):
@@ -535,18 +564,21 @@ class GaitNLP:
     def summary(self) -> dict:
         """Sizes of the NLP, counted as IPOPT sees them (fixed variables removed)."""
         free = int(np.sum(self.lb < self.ub))
-        eq = self.cl == self.cu
-        finite = np.isfinite(self.cl) | np.isfinite(self.cu)
+        cl, cu = self._cl_all, self._cu_all
+        eq = cl == cu
+        finite = np.isfinite(cl) | np.isfinite(cu)
         ineq = (~eq) & finite
         free_rows = ~finite
         # nonzeros in free columns only
         fixed = self.lb == self.ub
-        nnz_free = int(np.sum(~fixed[self._cols] & finite[self._rows]))
+        nnz_free = int(np.sum(~fixed[self._cols_all] & finite[self._rows_all]))
         rows_per_block = {b.name: b.rows for b in self.blocks}
+        rows_per_block_bounded = {b.name: int(finite[slice(*self.row_offsets[b.name])].sum()) for b in self.blocks}
         m_eff = int(eq.sum() + ineq.sum())
         return dict(
             variables=self.n, free_variables=free, constraints=m_eff,
             equality=int(eq.sum()), inequality=int(ineq.sum()), unbounded_rows=int(free_rows.sum()),
-            nonzeros=self.nnz, nonzeros_free=nnz_free, density=nnz_free / max(1, free * m_eff),
+            nonzeros=len(self._rows_all), nonzeros_ipopt=self.nnz, nonzeros_free=nnz_free, density=nnz_free / max(1, free * m_eff),
             domains=len(self.nodes), nodes=list(self.nodes), rows_per_block=rows_per_block,
+            rows_per_block_bounded=rows_per_block_bounded,
         )

@@ -526,9 +526,11 @@ class MidpointDistance(Block):
 
         q(s) = H00(s) q_0 + H10(s) h v_0 + H01(s) q_1 + H11(s) h v_1
 
-    ``>= 0`` where the point is inactive at both nodes (no penetration between
-    nodes: a swing toe skimming the ground dipped 0.375 mm below it between
-    nodes with node rows only, 0.135 mm with s = 1/2 only), free elsewhere.
+    ``>= 0`` where the point is in contact at neither node (no penetration
+    between nodes: a swing toe skimming the ground dipped 0.375 mm below it
+    between nodes with node rows only, 0.135 mm with s = 1/2 only);
+    ``>= -band_position`` where it is active at a node (index1), free there
+    for the exact transcriptions.
     Rows are ordered (pair, fraction, point)."""
 
     name, equation = "midpoint_distance", "Eq. 16 (between nodes)"

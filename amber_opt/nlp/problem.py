@@ -354,9 +354,12 @@ class GaitNLP:
             elif isinstance(blk, B.ContactAcceleration):
                 lo_, hi_ = acc_lo.ravel(), acc_hi.ravel()
             elif isinstance(blk, B.MidpointDistance):
+                # >= 0 where the point is in contact at neither node; where it is
+                # active at a node, >= -band (index1) or free (exact transcriptions)
                 a, b_ = blk.pairs[:, 0], blk.pairs[:, 1]
-                both = (self.modes[a] == INACTIVE) & (self.modes[b_] == INACTIVE)
-                lo_ = np.where(both, 0.0, -INF).ravel(); hi_ = np.full(blk.rows, INF)
+                act = (self.modes[a] == ACTIVE) | (self.modes[b_] == ACTIVE)
+                lo_act = -s.band_position if self.index1 else -INF
+                lo_ = np.where(act, lo_act, 0.0).ravel(); hi_ = np.full(blk.rows, INF)
             cl.append(lo_); cu.append(hi_)
         self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
 

@@ -5,30 +5,31 @@ import pytest
 from amber_opt import Flat, GaitNLP, GaitResult, solve_gait, verify
 from amber_opt.terrain import Flat as _Flat
 
-TINY = (5, 5, 5, 3)
+TINY = (5, 5, 5, 3)      # failure paths and bad input
+SMALL = (9, 9, 9, 3)     # a converged gait: seed 1 converges here in ~260 iterations (measured)
 FAST = dict(max_wall_time=120.0)
 
 
 @pytest.fixture(scope="session")
 def gait():
-    g = solve_gait(Flat(), seed=1, nodes=TINY, guess="structured", ipopt_options=FAST)
+    g = solve_gait(Flat(), seed=1, nodes=SMALL, ipopt_options=FAST)
     assert g.success, g.summary()
     return g
 
 
 def test_contract_fields(gait):
-    M = sum(TINY)
+    M = sum(SMALL)
     assert gait.q.shape == (M, 9) and gait.v.shape == (M, 9) and gait.a.shape == (M, 9)
     assert gait.u.shape == (M, 6) and gait.contact_forces.shape == (M, 4, 2)
     assert gait.t.shape == (M,) and list(np.unique(gait.domain)) == [1, 2, 3, 4]
     assert gait.status == "Solve_Succeeded" and gait.status_code == 0
     assert gait.iterations > 0 and gait.solve_time > 0 and gait.max_violation < 1e-6
-    assert gait.dt.shape == (4,) and gait.nodes == TINY and gait.total_mass == pytest.approx(33.4)
+    assert gait.dt.shape == (4,) and gait.nodes == SMALL and gait.total_mass == pytest.approx(33.4)
     assert gait.step_time == pytest.approx(gait.t[-1] - gait.t[0])
     assert gait.speed == pytest.approx(gait.step_length / gait.step_time)
     assert gait.cot > 0 and gait.seed == 1 and isinstance(gait.terrain, _Flat)
     # a domain's first node shares the previous domain's last time; even spacing inside
-    starts = np.r_[0, np.cumsum(TINY)]
+    starts = np.r_[0, np.cumsum(SMALL)]
     for n in range(1, 4):
         assert gait.t[starts[n]] == pytest.approx(gait.t[starts[n] - 1])
     for n in range(4):
@@ -61,16 +62,16 @@ def test_save_load_roundtrip(gait, tmp_path):
 
 
 def test_warm_start(gait):
-    g2 = solve_gait(Flat(), nodes=TINY, initial_guess=gait, ipopt_options=FAST)
-    assert g2.success and g2.iterations < max(50, gait.iterations)
-    g3 = solve_gait(Flat(), nodes=TINY, initial_guess=gait.x, ipopt_options=dict(max_iter=3))
+    g2 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST)
+    assert g2.success and g2.iterations < gait.iterations
+    g3 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait.x, ipopt_options=dict(max_iter=3))
     assert g3.seed is None
 
 
 def test_rank_at_converged_point(gait):
     """Full row rank of the equality Jacobian (free columns) at a feasible point."""
     import scipy.sparse as sp
-    nlp = GaitNLP(Flat(), nodes=TINY)
+    nlp = GaitNLP(Flat(), nodes=SMALL)
     r, c = nlp.jacobianstructure()
     A = sp.coo_matrix((nlp.jacobian(gait.x), (r, c)), shape=(nlp.m, nlp.n)).toarray()  # bounded rows
     E = A[np.ix_(nlp.cl == nlp.cu, nlp.lb < nlp.ub)]

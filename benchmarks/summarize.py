@@ -2,7 +2,7 @@
 
     python benchmarks/summarize.py [--curve]
 
-``--curve`` writes the minimum-COM-travel curve (tags default_v1 and dmin_*)
+``--curve`` writes the minimum-COM-travel curve (tags default_final and dmin_*)
 to benchmarks/results/dmin_curve.json.
 """
 from __future__ import annotations
@@ -54,11 +54,12 @@ def main():
               + (f"{s['median_time']:>8.1f}{s['max_time']:>8.1f}{s['median_iterations']:>8.0f}"
                  f"{s['cot_min']:>9.4f}{s['cot_median']:>9.4f}" if s["converged"] else ""))
     if a.curve:
+        # the d_min curve: 4 seeds (0-3) per value, the same seeds everywhere
         curve = []
         for tag, rows in data.items():
-            if tag == "default_v1":
+            if tag == "default_final":
                 dmin, rows = 0.5, [r for r in rows if r["seed"] < 4]
-            elif tag.startswith("dmin_"):
+            elif tag.startswith("dmin_") and "_n" not in tag[5:]:
                 dmin = float(tag[5:])
             else:
                 continue

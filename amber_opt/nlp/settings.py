@@ -17,9 +17,14 @@ class Settings:
     mu : float, default 0.6
         Coulomb friction coefficient (the paper gives none; 0.6 is a common,
         conservative value for rubber soles on floors).
-    d_min : float, default 0.5
-        Minimum COM travel over one step (m), Eq. 8. Not given by the paper;
-        the same authors used 0.5 m in their IROS 2017 gait paper.
+    d_min : float, default 1.0
+        Minimum COM travel over one step (m), Eq. 8. Not given by the paper
+        (the same authors used 0.5 m in their IROS 2017 gait paper). Chosen
+        from the measured curve (benchmarks/results/dmin_curve.json): at 1.0 m
+        20/20 seeds converge and the gaits resemble the paper's (best COT
+        0.063, dt [0.022, 0.073, 0.015, 1e-5] vs the paper's 0.096 and
+        [0.030, 0.030, 0.014, 1e-5]); at 0.5 m they converge as well but
+        D1 and D3 sit at their 0.05 s minimum and COT is 0.012-0.07.
     pitch_range : (float, float), default (-0.15, 0.15)
         Torso pitch bounds (rad), the paper's flat-ground value.
     min_duration : tuple of float, default (0.05, 0.05, 0.05, 0.0)
@@ -78,7 +83,7 @@ class Settings:
     """
 
     mu: float = 0.6
-    d_min: float = 0.5
+    d_min: float = 1.0
     pitch_range: tuple = (-0.15, 0.15)
     min_duration: tuple = (0.05, 0.05, 0.05, 0.0)
     dt_bounds: tuple = (1e-5, 0.5)

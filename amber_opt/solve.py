@@ -1,7 +1,7 @@
 """solve_gait: one IPOPT solve of the hybrid NLP, and its result.
 
 IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
-(no second derivatives), MUMPS, adaptive barrier update, user scaling from
+with 25 pairs (no second derivatives), MUMPS, adaptive barrier update, user scaling from
 :meth:`GaitNLP.scaling` (variables and rows divided by their typical sizes),
 ``tol = 1e-3`` on IPOPT's scaled optimality error (FROST's default) with the
 absolute constraint violation held to ``constr_viol_tol = 1e-6`` (N m, m, m/s
@@ -23,7 +23,7 @@ from .terrain import Flat, Ramp, Terrain, as_terrain
 
 DEFAULT_IPOPT = dict(
     hessian_approximation="limited-memory",
-    limited_memory_max_history=10,
+    limited_memory_max_history=25,
     mu_strategy="adaptive",
     linear_solver="mumps",
     tol=1e-3,

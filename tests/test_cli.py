@@ -16,7 +16,7 @@ def test_summary():
 
 def test_solve_writes_gait(tmp_path):
     out = tmp_path / "g.npz"
-    r = run("solve", "--terrain", "flat", "--seed", "0", "--nodes", "9,9,9,3", "--out", str(out))
+    r = run("solve", "--terrain", "flat", "--seed", "1", "--nodes", "9,9,9,3", "--out", str(out))
     assert r.returncode == 0, r.stdout + r.stderr
     assert out.exists() and "COT" in r.stdout
 

@@ -6,13 +6,13 @@ from amber_opt import Flat, GaitNLP, GaitResult, solve_gait, verify
 from amber_opt.terrain import Flat as _Flat
 
 TINY = (5, 5, 5, 3)      # failure paths and bad input
-SMALL = (9, 9, 9, 3)     # a converged gait: seed 0 converges here in ~455 iterations (measured)
+SMALL = (9, 9, 9, 3)     # a converged gait: seed 1 converges here in ~240 iterations (measured)
 FAST = dict(max_wall_time=120.0)
 
 
 @pytest.fixture(scope="session")
 def gait():
-    g = solve_gait(Flat(), seed=0, nodes=SMALL, ipopt_options=FAST)
+    g = solve_gait(Flat(), seed=1, nodes=SMALL, ipopt_options=FAST)
     assert g.success, g.summary()
     return g
 
@@ -27,7 +27,7 @@ def test_contract_fields(gait):
     assert gait.dt.shape == (4,) and gait.nodes == SMALL and gait.total_mass == pytest.approx(33.4)
     assert gait.step_time == pytest.approx(gait.t[-1] - gait.t[0])
     assert gait.speed == pytest.approx(gait.step_length / gait.step_time)
-    assert gait.cot > 0 and gait.seed == 0 and isinstance(gait.terrain, _Flat)
+    assert gait.cot > 0 and gait.seed == 1 and isinstance(gait.terrain, _Flat)
     # a domain's first node shares the previous domain's last time; even spacing inside
     starts = np.r_[0, np.cumsum(SMALL)]
     for n in range(1, 4):

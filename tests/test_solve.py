@@ -130,3 +130,26 @@ def test_ma57_clear_message():
         assert "ma57" in str(e) and "mumps" in str(e)
     else:  # HSL installed here
         assert g.status_code in (0, -1)
+
+
+def test_stages_chain_and_sum():
+    g = solve_gait(Flat(), seed=0, nodes=TINY, ipopt_options=dict(max_iter=3),
+                   stages=[{"band_position": 1e-3, "band_velocity": 1e-2}])
+    st = g.stats["stages"]
+    assert len(st) == 2 and st[0]["settings"] == {"band_position": 1e-3, "band_velocity": 1e-2}
+    assert g.iterations == sum(s["iterations"] for s in st) and g.seed == 0
+    assert g.settings["band_position"] == 1e-4  # the last stage uses the requested settings
+    with pytest.raises(TypeError, match="stages"):
+        solve_gait(Flat(), nodes=TINY, stages=["x"])
+
+
+def test_structured_guess_is_consistent():
+    nlp = GaitNLP(Flat(), nodes=SMALL)
+    x = nlp.random_guess(3, "structured")
+    assert np.all(x >= nlp.lb) and np.all(x <= nlp.ub)
+    assert np.array_equal(x, nlp.random_guess(3, "structured"))
+    g = nlp.constraints_all(x)
+    o0, o1 = nlp.row_offsets["collocation"]
+    assert np.abs(g[o0:o1]).max() < 1e-2  # q, v, a are derivatives of one smooth motion
+    o0, o1 = nlp.row_offsets["periodic"]
+    assert np.abs(g[o0:o0 + 8]).max() < 1e-9  # the end posture is the relabelled start

@@ -37,7 +37,7 @@ import pinocchio as pin
 from .model import RobotModel
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_XZ = slice(0, 3, 2)  # rows x and z of a 3D quantity (a basic slice: no copy, ~6x cheaper)
+_XZ = np.array([0, 2])
 
 
 class NodeTerms:
@@ -123,7 +123,8 @@ class NodeTerms:
         pin.computeForwardKinematicsDerivatives(m, d, q, v, a)
         pin.updateFramePlacements(m, d)
         for c, fid in enumerate(self.robot.contact_frame_ids):
-            self.J[c] = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
+            Jc = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
+            self.J[c] = Jc
             self.pos[c] = d.oMf[fid].translation[_XZ]
             # the point-velocity derivative of the frame origin (LWA). Note:
             # getFrameVelocityDerivatives(LWA) differentiates a different
@@ -137,15 +138,12 @@ class NodeTerms:
                 self.dacc_dq[c] = daq[_XZ]
                 self.dacc_dv[c] = dav[_XZ]
                 self.acc[c] = pin.getFrameClassicalAcceleration(m, d, fid, LWA).linear[_XZ]
-        # all contacts at once: J v, the force term and its derivatives
-        J = self.J
-        np.matmul(J, v, out=self.vel)
-        self.res -= np.einsum("ckv,ck->v", J, f)
-        np.negative(J.transpose(0, 2, 1), out=self.d_f)
-        for c in range(self.nc):
+            self.vel[c] = Jc @ v
             fc = f[c]
+            self.res -= Jc.T @ fc
+            self.d_f[c] = -Jc.T
             if fc[0] != 0.0 or fc[1] != 0.0:
-                self._jtf_dq(c, J[c], fc, self.d_q, -1.0)
+                self._jtf_dq(c, Jc, fc, self.d_q, -1.0)
         return self
 
     def kinematics(self, q) -> "NodeTerms":
@@ -168,12 +166,13 @@ class NodeTerms:
         self.res[:] = pin.rnea(m, d, q, v, a)
         self.res -= self.B @ u
         for c, fid in enumerate(self.robot.contact_frame_ids):
-            self.J[c] = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
+            Jc = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
+            self.J[c] = Jc
             self.pos[c] = d.oMf[fid].translation[_XZ]
+            self.vel[c] = Jc @ v
+            self.res -= Jc.T @ f[c]
             if self.with_acceleration:
                 self.acc[c] = pin.getFrameClassicalAcceleration(m, d, fid, LWA).linear[_XZ]
-        np.matmul(self.J, v, out=self.vel)
-        self.res -= np.einsum("ckv,ck->v", self.J, f)
         return self
 
     def impact(self, q, dv, impulses: dict):

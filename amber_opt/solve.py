@@ -346,8 +346,6 @@ def physical_cot(nlp: GaitNLP, x) -> float:
     L, r = nlp.layout, nlp.robot
     X = L.node_view(np.asarray(x, float))
     P = np.abs(X[:, L.sl_u] * X[:, L.sl_v][:, r.actuated]).sum(axis=1)
-    if not hasattr(nlp, "_c"):
-        nlp._c = nlp._simpson()
     dt = np.asarray(x)[L.dt_idx][L.node_domain]
     E = float(np.sum(nlp._c * dt * P))
     g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]

@@ -148,7 +148,6 @@ class Dynamics(Block):
         self.rows = L.N * nv
         self.cl = np.zeros(self.rows)
         self.cu = np.zeros(self.rows)
-        self._negB = None
 
     def values(self, E):
         return E.res.ravel()

@@ -138,6 +138,10 @@ class GaitNLP:
             self.blocks.append(B.Transition(L, n, nxt, perm, self._impulse_points[n], masks,
                                             self.terrain, self.t, self.nvec, periodic))
         self.blocks.append(B.Anchor(L, r.contact_frames.index(self.settings.anchor), masks))
+        # blocks the evaluation needs by role, found once (not on every callback)
+        self._impact_blocks = {b.n: b for b in self.blocks if isinstance(b, B.Transition) and b.impact}
+        self._mid_block = next((b for b in self.blocks if isinstance(b, B.MidpointDistance)), None)
+        self._c = self._simpson()
         # global pattern, once
         rows, cols, self.row_offsets = [], [], {}
         off = 0
@@ -213,7 +217,7 @@ class GaitNLP:
         return mk
 
     def _dlam_point(self, dfc):
-        """d res / d (lam_n, lam_x-, lam_x+) from d res / d f_world (nv, 2)."""
+        """d res / d (lam_n, lam_x-, lam_x+) from d res / d f_world (..., 2) -> (..., 3)."""
         dn = dfc @ self.nvec
         dt = dfc @ self.t
         return np.stack([dn, -dt, dt], axis=-1)
@@ -395,11 +399,9 @@ class GaitNLP:
                 E.dq[g] = T.d_q; E.dv[g] = T.d_v; E.da[g] = T.d_a; E.dvel[g] = T.dvel_dq
                 E.dacc_q[g] = T.dacc_dq; E.dacc_v[g] = T.dacc_dv
                 E.df[g] = T.d_f
-        if deriv:  # d res / d (lam_n, lam_x-, lam_x+) from d res / d f_world
-            dn = E.df @ self.nvec
-            dt_ = E.df @ self.t
-            E.dlam = np.stack([dn, -dt_, dt_], axis=-1).transpose(0, 2, 1, 3)
-        mid = next((b for b in self.blocks if isinstance(b, B.MidpointDistance)), None)
+        if deriv:  # d res / d (lam_n, lam_x-, lam_x+), (N, nv, nc, 3)
+            E.dlam = self._dlam_point(E.df).transpose(0, 2, 1, 3)
+        mid = self._mid_block
         if mid is not None:
             Qm = mid.qmid(E)
             P_ = len(Qm)
@@ -407,13 +409,12 @@ class GaitNLP:
             for i in range(P_):
                 T.kinematics(Qm[i])
                 E.mid_pos[i] = T.pos; E.mid_J[i] = T.J
-            # the node-level arrays hold the last node's values again below where needed
         # transitions with an impact
         E.impact = {}
         for n, imp in enumerate(L.imp_idx):
             if not imp:
                 continue
-            blk = next(b for b in self.blocks if isinstance(b, B.Transition) and b.n == n)
+            blk = self._impact_blocks[n]
             qL = X[blk.g_last, L.sl_q]
             dv = blk._dv(E)
             F = {c: x[it] * self.t + x[inn] * self.nvec for c, (it, inn) in imp.items()}
@@ -443,8 +444,6 @@ class GaitNLP:
         L = self.layout
         S = L.node_view(x)[:, L.sl_s].sum(axis=1)
         dt = x[L.dt_idx][L.node_domain]
-        if not hasattr(self, "_c"):
-            self._c = self._simpson()
         return float(np.sum(self._c * dt * S))
 
     def objective(self, x):
@@ -455,8 +454,6 @@ class GaitNLP:
     def gradient(self, x):
         x = np.asarray(x, float)
         L = self.layout
-        if not hasattr(self, "_c"):
-            self._c = self._simpson()
         mgd = self.robot.weight * x[L.d_idx]
         g = np.zeros(self.n)
         dt = x[L.dt_idx][L.node_domain]

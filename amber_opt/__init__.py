@@ -11,9 +11,9 @@ __version__ = "0.1.0"
 
 __all__ = ["RobotModel", "Relabel", "load_amber3", "NodeTerms", "__version__"]
 
-from .terrain import Flat, Ramp, Terrain  # noqa: E402
+from .terrain import Flat, Ramp, Stairs, Terrain  # noqa: E402
 from .nlp import GaitNLP  # noqa: E402
 from .solve import GaitResult, solve_gait  # noqa: E402
 from .verify import verify  # noqa: E402
 
-__all__ += ["Flat", "Ramp", "Terrain", "GaitNLP", "GaitResult", "solve_gait", "verify"]
+__all__ += ["Flat", "Ramp", "Stairs", "Terrain", "GaitNLP", "GaitResult", "solve_gait", "verify"]

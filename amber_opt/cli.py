@@ -20,20 +20,9 @@ def _summary(args) -> int:
 
 
 def parse_terrain(text: str):
-    """flat | ramp:ALPHA (rad)."""
-    from .terrain import Flat, Ramp
-    t = text.strip().lower()
-    if t == "flat":
-        return Flat()
-    if t.startswith("ramp:"):
-        try:
-            alpha = float(t[5:])
-        except ValueError:
-            raise ValueError(f"--terrain: ramp needs a slope in rad, e.g. ramp:0.1, got {text!r}") from None
-        return Ramp(alpha)
-    if t.startswith("stairs"):
-        raise ValueError(f"--terrain: stairs are not implemented yet, got {text!r}")
-    raise ValueError(f"--terrain: expected flat or ramp:ALPHA, got {text!r}")
+    """flat | ramp:ALPHA (rad) | stairs:H[,W[,PROFILE]] (m)."""
+    from .terrain import parse_terrain as parse
+    return parse(text, name="--terrain")
 
 
 def _parse_nodes(text: str):
@@ -90,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "  amber-opt solve --terrain ramp:0.1 --nodes 21,21,21,5 --set d_min=0.8 "
                                    "--ipopt max_iter=2000",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    v.add_argument("--terrain", default="flat", help="flat | ramp:ALPHA (rad)")
+    v.add_argument("--terrain", default="flat", help="flat | ramp:ALPHA (rad) | stairs:H[,W[,PROFILE]] (m; PROFILE smooth|literal)")
     v.add_argument("--seed", type=int, default=0, help="seed of the random initial guess")
     v.add_argument("--nodes", default="21,21,21,5", help="odd node counts per domain")
     v.add_argument("--out", default="gait.npz", help="output gait file (.npz)")

@@ -10,7 +10,20 @@ A terrain gives, for a contact point at world (p_x, p_z):
   the friction cone and the force split of Eq. 13 are written;
 * the periodic offset of one step: the base rises by
   ``step_slope * dx + step_height`` over a step of length ``dx``, and, if
-  ``step_run`` is not None, the step length must equal it.
+  ``step_run`` is not None, the step length must equal it;
+* ``planar``: whether ``Phi`` is affine in (p_x, p_z). On a planar terrain a
+  straight sole clears the surface when its heel and toe do; otherwise the NLP
+  also keeps points of the sole between them above the surface;
+* ``default_pitch_range()``: the torso pitch bounds the paper uses on it.
+
+Contact frame. The NLP writes the friction cone and the force split of Eq. 13
+in one frame per terrain: the frame of the surface the feet stand on (the
+slope of a ramp, the level treads of a staircase). The paper writes Eq. 13 for
+flat ground, where this frame is the world's; on a ramp, splitting the force
+along world axes would apply the cone to the wrong components (a foot standing
+still on a 0.2 rad slope needs a world-horizontal force of 0.2 of its normal
+load from friction while its surface-tangential force is zero... the cone must
+bound the latter). ``GaitResult.contact_forces`` are always world (x, z).
 
 Terrain objects are immutable, picklable, compare by value and have a
 ``repr`` that recreates them.
@@ -39,10 +52,29 @@ class Terrain:
         """Surface height at px (for plots and verification)."""
         return -self.distance(np.asarray(px, float), np.zeros_like(np.asarray(px, float)))
 
+    planar: bool = True
+
     def frame(self):
         """(t, n): the contact frame's tangent and normal, world (x, z)."""
         c, s = math.cos(self.angle), math.sin(self.angle)
         return np.array([c, s]), np.array([-s, c])
+
+    def normal(self, px, pz=None):
+        """Unit surface normal at the points (world x, z), shape (..., 2).
+
+        The surface a foot stands on; at a stair edge (where no foot stands)
+        this is still the tread's normal."""
+        px = np.asarray(px, float)
+        return np.broadcast_to(self.frame()[1], px.shape + (2,)).copy()
+
+    def tangent(self, px, pz=None):
+        """Unit surface tangent (pointing forward) at the points, shape (..., 2)."""
+        px = np.asarray(px, float)
+        return np.broadcast_to(self.frame()[0], px.shape + (2,)).copy()
+
+    def default_pitch_range(self, flat=(-0.15, 0.15)):
+        """Torso pitch bounds (rad) the paper uses on this terrain."""
+        return tuple(flat)
 
 
 @dataclass(frozen=True)
@@ -70,8 +102,22 @@ class Ramp(Terrain):
     alpha: float = 0.0
 
     def __post_init__(self):
-        if not isinstance(self.alpha, (int, float)) or not math.isfinite(self.alpha) or abs(self.alpha) >= 0.6:
+        if (isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, float))
+                or not math.isfinite(self.alpha) or abs(self.alpha) >= 0.6):
             raise ValueError(f"alpha: expected a slope in (-0.6, 0.6) rad, got {self.alpha!r}")
+
+    def default_pitch_range(self, flat=(-0.15, 0.15)):
+        """The paper: "for slope walking the range is [-alpha, alpha]".
+
+        Read as a widening of the flat range: ``+-max(|alpha|, 0.15)``. Taken
+        literally, ``[-|alpha|, |alpha|]`` would make the 0.1 rad ramps' range
+        narrower than flat ground's and ``Ramp(0)`` a torso fixed upright,
+        while the sentence's purpose is to let the torso lean on slopes. The
+        literal reading is ``pitch_range=(-abs(a), abs(a))``.
+        """
+        lo, hi = flat
+        a = abs(float(self.alpha))
+        return (min(lo, -a), max(hi, a))
 
     @property
     def angle(self):
@@ -92,7 +138,205 @@ class Ramp(Terrain):
         return f"Ramp({self.alpha!r})"
 
 
+PROFILES = ("smooth", "literal")
+#: the smooth profile's blend sits this many sharpness widths off the edge
+SMOOTH_OFFSET = 7.0
+
+
+def _logistic(z):
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+@dataclass(frozen=True)
+class Stairs(Terrain):
+    """A staircase of treads ``w`` deep rising ``h`` each (Eq. 17).
+
+    ``Phi = p_z - h_stair(p_x)`` (Eq. 16 with alpha = 0), with tread j
+    spanning ``[w_back + j w, w_front + j w)`` at height ``j h``.
+
+    Where x = 0 is: the stance toe (left toe) at the first node of D1 stands on
+    tread 0, so ``w_back < -foot length`` and ``w_front > 0``; the swing foot
+    lifts off tread -1 and lands on tread +1, and one step advances exactly
+    ``(w, h)`` (``step_run = w``, ``step_height = h``). Over the three treads a
+    step touches this is the paper's Eq. 17 (-h behind ``w_back``, 0 between,
+    +h ahead of ``w_front``); further treads continue the staircase.
+
+    Parameters
+    ----------
+    h : float
+        Riser height (m), > 0 ascent, < 0 descent. ``h = 0`` is flat ground:
+        no tread geometry, no fixed step run (``Stairs(0)`` gives exactly the
+        ``Flat()`` NLP).
+    w : float, default 0.5
+        Tread depth (m), the paper's w.
+    w_front : float or None, default None
+        x of the front edge of tread 0 (m), the paper's w_front; default
+        ``0.3 w`` (0.15 m for w = 0.5: AMBER 3's 0.203 m foot then stands with
+        0.15 m to spare before and behind on both treads). ``w_back = w_front - w``.
+    profile : {"smooth", "literal"}, default "smooth"
+        ``"literal"``: Eq. 17's step function, whose derivative is zero except
+        at the edges (the solver does not see the step coming).
+        ``"smooth"``: each edge a logistic blend ``h sigma((x - e') / sharpness)``
+        placed on the lower tread's side of the edge, ``e' = e - sign(h) 7
+        sharpness``, so that the smooth surface contains the real one: it is
+        never more than ``exp(-7) |h|`` (0.09 mm for 0.1 m risers) below the
+        literal profile, so a foot that clears it clears the riser's corner.
+    sharpness : float, default 0.005
+        Width of the smooth profile's blend (m): 90 % of the rise happens over
+        ``4.4 sharpness``, ending ``4.8 sharpness`` before the riser on ascent
+        (after it on descent); feet standing on a tread must keep
+        ``12 sharpness`` (6 cm) from its edges.
+    """
+
+    h: float = 0.0
+    w: float = 0.5
+    w_front: float | None = None
+    profile: str = "smooth"
+    sharpness: float = 0.005
+
+    def __post_init__(self):
+        def num(name, v):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{name}: expected a finite number, got {v!r}")
+        num("h", self.h)
+        num("w", self.w)
+        if abs(self.h) > 0.3:
+            raise ValueError(f"h: expected a riser height within +-0.3 m, got {self.h!r}")
+        if not self.w > 0.05:
+            raise ValueError(f"w: expected a tread depth > 0.05 m, got {self.w!r}")
+        if self.w_front is not None:
+            num("w_front", self.w_front)
+            if not 0 < self.w_front < self.w:
+                raise ValueError(f"w_front: expected 0 < w_front < w={self.w}, got {self.w_front!r}")
+        if self.profile not in PROFILES:
+            raise ValueError(f"profile: expected one of {PROFILES}, got {self.profile!r}")
+        num("sharpness", self.sharpness)
+        if not 0 < self.sharpness <= 0.02 * self.w:
+            raise ValueError(f"sharpness: expected 0 < sharpness <= {0.02 * self.w:g} m (w / 50), "
+                             f"got {self.sharpness!r}")
+
+    # geometry
+    @property
+    def front(self) -> float:
+        return 0.3 * self.w if self.w_front is None else float(self.w_front)
+
+    @property
+    def back(self) -> float:
+        """The paper's w_back."""
+        return self.front - self.w
+
+    @property
+    def planar(self):
+        return self.h == 0
+
+    @property
+    def step_height(self):
+        return float(self.h)
+
+    @property
+    def step_run(self):
+        return None if self.h == 0 else float(self.w)
+
+    def edges(self, lo=-3.0, hi=4.0):
+        """x of the risers between lo and hi (m)."""
+        j = np.arange(math.floor((lo - self.back) / self.w), math.ceil((hi - self.back) / self.w) + 1)
+        e = self.back + j * self.w
+        return e[(e >= lo) & (e <= hi)]
+
+    def literal(self) -> "Stairs":
+        """The same staircase with Eq. 17's step profile (the real geometry)."""
+        import dataclasses
+        return dataclasses.replace(self, profile="literal")
+
+    def tread(self, px):
+        """Index j of the tread under px (the literal profile)."""
+        return np.floor((np.asarray(px, float) - self.back) / self.w)
+
+    def _steps(self, px):
+        """h_stair(px) and its derivative."""
+        px = np.asarray(px, float)
+        if self.h == 0:
+            return np.zeros_like(px), np.zeros_like(px)
+        if self.profile == "literal":
+            return self.h * self.tread(px), np.zeros_like(px)
+        # smooth: the literal level of the nearest edge's lower tread plus a
+        # logistic for that edge and its three neighbours on each side (the
+        # omitted edges are >= 2.5 w away: their tails are below 1e-50 h for
+        # sharpness <= w / 50)
+        s = self.sharpness
+        shift = -math.copysign(SMOOTH_OFFSET * s, self.h)
+        k = np.round((px - self.back - shift) / self.w)  # nearest edge index
+        j = k[..., None] + np.arange(-3, 4)              # edges k-3 .. k+3
+        z = (px[..., None] - (self.back + shift + j * self.w)) / s
+        sig = _logistic(z)
+        base = k - 4                                     # tread below edge k-3
+        height = self.h * (base + sig.sum(-1))
+        dheight = self.h * (sig * (1 - sig)).sum(-1) / s
+        return height, dheight
+
+    def distance(self, px, pz):
+        return np.asarray(pz, float) - self._steps(px)[0]
+
+    def distance_grad(self, px, pz):
+        d = self._steps(px)[1]
+        return -d, np.ones_like(d)
+
+    def __repr__(self):
+        args = [repr(self.h)]
+        if self.w != 0.5:
+            args.append(f"w={self.w!r}")
+        if self.w_front is not None:
+            args.append(f"w_front={self.w_front!r}")
+        if self.profile != "smooth":
+            args.append(f"profile={self.profile!r}")
+        if self.sharpness != 0.005:
+            args.append(f"sharpness={self.sharpness!r}")
+        return f"Stairs({', '.join(args)})"
+
+
+def parse_terrain(text: str, name: str = "terrain") -> Terrain:
+    """A terrain from the command-line spelling.
+
+    ``flat`` | ``ramp:ALPHA`` (rad) | ``stairs:H[,W[,PROFILE]]`` (m, m,
+    smooth|literal); errors name ``name`` and the text.
+    """
+    if not isinstance(text, str):
+        raise ValueError(f"{name}: expected text such as flat, ramp:0.1 or stairs:0.08,0.5, got {text!r}")
+    t = text.strip().lower()
+    if t == "flat":
+        return Flat()
+    kind, sep, rest = t.partition(":")
+    if kind == "ramp" and sep:
+        try:
+            alpha = float(rest)
+        except ValueError:
+            raise ValueError(f"{name}: ramp needs a slope in rad, e.g. ramp:0.1, got {text!r}") from None
+        try:
+            return Ramp(alpha)
+        except ValueError as e:
+            raise ValueError(f"{name}: {e} (from {text!r})") from None
+    if kind == "stairs" and sep:
+        parts = [p.strip() for p in rest.split(",")]
+        if not 1 <= len(parts) <= 3:
+            raise ValueError(f"{name}: stairs:H[,W[,PROFILE]], e.g. stairs:0.08,0.5, got {text!r}")
+        try:
+            nums = [float(p) for p in parts[:2]]
+        except ValueError:
+            raise ValueError(f"{name}: stairs needs a height and optional tread depth in m, "
+                             f"e.g. stairs:-0.1,0.5, got {text!r}") from None
+        kw = dict(h=nums[0])
+        if len(nums) > 1:
+            kw["w"] = nums[1]
+        if len(parts) == 3:
+            kw["profile"] = parts[2]
+        try:
+            return Stairs(**kw)
+        except ValueError as e:
+            raise ValueError(f"{name}: {e} (from {text!r})") from None
+    raise ValueError(f"{name}: expected flat, ramp:ALPHA or stairs:H[,W], got {text!r}")
+
+
 def as_terrain(t) -> Terrain:
     if isinstance(t, Terrain):
         return t
-    raise TypeError(f"terrain: expected a Terrain (Flat(), Ramp(alpha), ...), got {t!r}")
+    raise TypeError(f"terrain: expected a Terrain (Flat(), Ramp(alpha), Stairs(h)), got {t!r}")

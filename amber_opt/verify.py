@@ -10,6 +10,10 @@ own residual vector):
 * contact drift: largest distance from the terrain of a point while it is
   active, between nodes (m), and its largest tangential excursion (sliding,
   limit: the position band plus the velocity band times the domain duration);
+* on terrains that are not planar (stairs): the clearance of the real
+  geometry (the literal step profile) by heel, toe and nine points of each
+  sole between them, densely sampled between nodes: a foot that clears the
+  tread heights at the samples may still cut a riser's corner;
 * normal forces >= 0 and inside the friction cone;
 * periodicity: ``R q_start`` vs ``q_end`` (x excluded, terrain rise
   removed), and velocities through the transition map;
@@ -120,6 +124,8 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
                         anchor.setdefault(c, P[c] @ terrain.frame()[0])
                         slide = max(slide, float(abs(P[c] @ terrain.frame()[0] - anchor[c])))
     checks.append(Check("penetration", pen, penetration_tol, pen <= penetration_tol, f"m ({where_pen})"))
+    if not terrain.planar:
+        checks.append(_riser_check(gait, robot, terrain, starts, penetration_tol))
     checks.append(Check("active-point drift", drift, drift_tol, drift <= drift_tol, "m"))
     checks.append(Check("active-point sliding", slide, slide_tol, slide <= slide_tol, "m"))
     # forces
@@ -152,3 +158,30 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
     rel = abs(cot - gait.cot) / max(abs(gait.cot), 1e-12)
     checks.append(Check("COT recomputed (rel)", rel, cot_rtol, rel <= cot_rtol, f"(COT {cot:.4g})"))
     return Report(checks)
+
+
+def _riser_check(gait, robot, terrain, starts, tol, samples=32, sole=9):
+    """Worst penetration of the literal profile by the soles, between nodes."""
+    real = terrain.literal() if hasattr(terrain, "literal") else terrain
+    feet = [(c1, c2) for c2 in range(robot.nc) for c1 in range(c2)
+            if robot.contact_body[c1] == robot.contact_body[c2]]
+    b = np.linspace(0, 1, sole + 2)[:, None]
+    s_ = np.linspace(0, 1, samples + 1)
+    worst, where = 0.0, ""
+    for n in range(len(gait.nodes)):
+        idx = np.arange(starts[n], starts[n + 1])
+        for j in range(len(idx) - 1):
+            k0, k1 = idx[j], idx[j + 1]
+            Q = hermite(gait.q[k0], gait.v[k0], gait.q[k1], gait.v[k1], gait.t[k1] - gait.t[k0], s_)
+            for qq in Q:
+                P = robot.contact_positions(qq)
+                for c1, c2 in feet:
+                    S = (1 - b) * P[c1] + b * P[c2]
+                    phi = real.distance(S[:, 0], S[:, 1])
+                    i = int(np.argmin(phi))
+                    if -phi[i] > worst:
+                        worst = float(-phi[i])
+                        where = f"{robot.contact_frames[c1]}-{robot.contact_frames[c2]} sole at {b[i, 0]:.1f} in D{n + 1} near node {j}"
+    # the smooth profile may sit exp(-7)|h| below the literal one on a tread
+    lim = tol + 1e-3 * abs(getattr(terrain, "h", 0.0))
+    return Check("riser clearance", worst, lim, worst <= lim, f"m ({where or 'literal steps'})")

@@ -1,7 +1,7 @@
-"""Flat ground at paper nodes from seeded random guesses: convergence, time, COT.
+"""Flat ground (or --terrain) at paper nodes from seeded random guesses: convergence, time, COT.
 
     python benchmarks/solve_flat.py --seeds 20 --workers 2 [--set transcription=index1 ...]
-        [--ipopt key=value ...] [--guess rand|structured|uniform] [--tag NAME]
+        [--ipopt key=value ...] [--guess rand|structured|uniform] [--tag NAME] [--terrain ramp:0.1]
 
 Prints one line per run and a summary; appends every run as one JSON line to
 benchmarks/results/solve_flat_<tag>.jsonl (an interrupted run keeps what
@@ -34,10 +34,11 @@ def _parse_kv(items):
     return out
 
 
-def run_one(seed, nodes, guess, settings, ipopt, stages=None, scaling=True):
+def run_one(seed, nodes, guess, settings, ipopt, stages=None, scaling=True, terrain="flat"):
     single_thread_env()
-    from amber_opt import Flat, solve_gait, verify
-    g = solve_gait(Flat(), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, stages=stages,
+    from amber_opt import solve_gait, verify
+    from amber_opt.terrain import parse_terrain
+    g = solve_gait(parse_terrain(terrain), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, stages=stages,
                    scaling=scaling, **settings)
     rep = verify(g) if g.success else None
     return dict(seed=seed, success=g.success, status=g.status, iterations=g.iterations, solve_time=g.solve_time,
@@ -61,6 +62,7 @@ def main(argv=None):
     p.add_argument("--set", nargs="*", default=[], help="NLP settings key=value")
     p.add_argument("--ipopt", nargs="*", default=[], help="IPOPT options key=value")
     p.add_argument("--tag", default="default")
+    p.add_argument("--terrain", default="flat", help="flat | ramp:ALPHA | stairs:H[,W[,PROFILE]]")
     p.add_argument("--scaling", default="basic", help="basic | band | none")
     p.add_argument("--stage", nargs="*", default=[], action="append",
                    help="a preliminary stage: settings key=value (repeat --stage for more)")
@@ -76,10 +78,10 @@ def main(argv=None):
     with ProcessPoolExecutor(a.workers) as ex:
         stages = [_parse_kv(st) for st in a.stage] or None
         sc = False if a.scaling == "none" else a.scaling
-        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt, stages, sc): s for s in seeds}
+        futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt, stages, sc, a.terrain): s for s in seeds}
         for f in as_completed(futs):
             r = f.result()
-            r.update(tag=a.tag, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes), stages=a.stage,
+            r.update(tag=a.tag, terrain=a.terrain, settings=settings, ipopt=ipopt, guess=a.guess, nodes=list(nodes), stages=a.stage,
                      scaling=a.scaling)
             rows.append(r)
             with out.open("a") as fh:

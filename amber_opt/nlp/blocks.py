@@ -590,3 +590,106 @@ class MidpointDistance(Block):
                      (W[:, 2:3] * Gc).ravel(), (W[:, 3:4] * h * Gc).ravel(),
                      (G[:, c] * dqdt).sum(axis=1)]
         return np.concatenate(flat)
+
+
+class SoleClearance(Block):
+    """Terrain distance (Eq. 16) of points of each sole between its heel and
+    toe, on terrains that are not planar (stairs).
+
+    A foot is rigid and its sole straight, so the point a fraction ``b`` from
+    heel to toe is ``(1 - b) p_heel + b p_toe`` with Jacobian
+    ``(1 - b) J_heel + b J_toe``: no new kinematics. On a planar terrain the
+    sole clears the surface when heel and toe do; over a stair edge it need
+    not (the riser's corner can sit under the arch). Rows at every node and,
+    if ``mid`` (the :class:`MidpointDistance` block) is given, at its samples
+    between nodes; ordered (node or sample, foot, fraction).
+    ``>= 0`` where neither point of the foot is active at the node (or at
+    either node of the pair), else ``>= -band_position`` (index1) or free.
+    """
+
+    name, equation = "sole_clearance", "Eq. 16 (sole)"
+
+    def __init__(self, L, masks, terrain, feet, fractions=(0.25, 0.5, 0.75), mid=None):
+        self.L, self.terrain, self.mid = L, terrain, mid
+        self.feet = [tuple(f) for f in feet]
+        self.b = np.asarray(fractions, float)
+        Mj = masks["J"]
+        self.cols = [np.nonzero(Mj[c1] | Mj[c2])[0] for c1, c2 in self.feet]
+        nb = len(self.b)
+        q0, v0 = L.sl_q.start, L.sl_v.start
+        # node part
+        r_loc, c_loc = [], []
+        row = 0
+        for cols in self.cols:
+            for _ in range(nb):
+                r_loc.append(np.full(len(cols), row)); c_loc.append(cols + q0); row += 1
+        self.per_node = row
+        jr, jc = _grid(L.node_off, row, np.concatenate(r_loc), np.concatenate(c_loc))
+        self.node_rows = L.N * row
+        jr_all, jc_all = [jr], [jc]
+        # between nodes
+        self.mid_rows = 0
+        if mid is not None:
+            P = len(mid.pairs)
+            off = L.node_off[mid.pairs]
+            base = self.node_rows
+            per_sample_r, per_sample_c = [], []
+            for f, cols in enumerate(self.cols):
+                k = len(cols)
+                for bi in range(nb):
+                    r = f * nb + bi
+                    ents = [off[:, 0:1] + q0 + cols, off[:, 0:1] + v0 + cols,
+                            off[:, 1:2] + q0 + cols, off[:, 1:2] + v0 + cols, mid.dt_cols[:, None]]
+                    per_sample_c.append(np.concatenate(ents, axis=1))          # (P, 4k + 1)
+                    per_sample_r.append(np.full((P, 4 * k + 1), r))
+            C = np.concatenate(per_sample_c, axis=1)
+            R = np.concatenate(per_sample_r, axis=1) + base + np.arange(P)[:, None] * self.per_node
+            jr_all.append(R.ravel()); jc_all.append(C.ravel())
+            self.mid_rows = P * self.per_node
+        self.jr, self.jc = np.concatenate(jr_all), np.concatenate(jc_all)
+        self.rows = self.node_rows + self.mid_rows
+        self.cl = np.zeros(self.rows)
+        self.cu = np.full(self.rows, INF)
+
+    def _points(self, pos, J):
+        """Sole points (K, nf, nb, 2) and Jacobians (K, nf, nb, 2, nv)."""
+        b = self.b[None, None, :, None]
+        c1 = [f[0] for f in self.feet]; c2 = [f[1] for f in self.feet]
+        P = (1 - b) * pos[:, c1, None, :] + b * pos[:, c2, None, :]
+        bJ = self.b[None, None, :, None, None]
+        JJ = (1 - bJ) * J[:, c1, None] + bJ * J[:, c2, None]
+        return P, JJ
+
+    def values(self, E):
+        out = []
+        c1 = [f[0] for f in self.feet]; c2 = [f[1] for f in self.feet]
+        b = self.b[None, None, :, None]
+        for pos in ([E.pos, E.mid_pos] if self.mid is not None else [E.pos]):
+            P = (1 - b) * pos[:, c1, None, :] + b * pos[:, c2, None, :]
+            out.append(self.terrain.distance(P[..., 0], P[..., 1]).ravel())
+        return np.concatenate(out)
+
+    def _grad(self, pos, J):
+        P, JJ = self._points(pos, J)
+        gx, gz = self.terrain.distance_grad(P[..., 0], P[..., 1])  # (K, nf, nb)
+        return gx[..., None] * JJ[..., 0, :] + gz[..., None] * JJ[..., 1, :]  # (K, nf, nb, nv)
+
+    def jac(self, E):
+        G = self._grad(E.pos, E.J)
+        out = [np.concatenate([G[:, f][:, :, cols].reshape(len(G), -1) for f, cols in enumerate(self.cols)],
+                              axis=1).ravel()]
+        if self.mid is not None:
+            mid = self.mid
+            G = self._grad(E.mid_pos, E.mid_J)
+            a, b_ = mid.pairs[:, 0], mid.pairs[:, 1]
+            h = (E.x[mid.dt_cols] / 2)[:, None, None]
+            W = mid.W[:, None, :]
+            dqdt = (mid.W[:, 1:2] * E.v[a] + mid.W[:, 3:4] * E.v[b_]) / 2  # (P, nv)
+            parts = []
+            for f, cols in enumerate(self.cols):
+                Gc = G[:, f][:, :, cols]                                      # (P, nb, k)
+                dt = (G[:, f] * dqdt[:, None, :]).sum(-1)[..., None]         # (P, nb, 1)
+                parts.append(np.concatenate([W[..., 0:1] * Gc, W[..., 1:2] * h * Gc, W[..., 2:3] * Gc,
+                                             W[..., 3:4] * h * Gc, dt], axis=2).reshape(len(G), -1))
+            out.append(np.concatenate(parts, axis=1).ravel())
+        return np.concatenate(out)

@@ -34,7 +34,7 @@ def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
         durs.append(dur)
         x[L.dt_idx[n]] = dur / intervals
     T = sum(durs)
-    d = rng.uniform(s.d_min, s.d_min + 0.3)
+    d = rng.uniform(nlp.d_lower, nlp.d_lower + 0.3)
     # postures: index names for AMBER-like legs (hip, knee, ankle per leg)
     q0 = np.zeros(r.nq)
     q0[1] = rng.uniform(0.76, 0.84)

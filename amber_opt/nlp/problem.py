@@ -108,6 +108,8 @@ class GaitNLP:
         self.nodes = _check_nodes(nodes, len(seq))
         self.seq = seq.with_nodes(self.nodes)
         self.settings = Settings.from_kwargs(**settings)
+        if self.settings.pitch_range is None:  # the paper's rule for this terrain
+            self.settings.pitch_range = tuple(self.terrain.default_pitch_range())
         if len(self.settings.min_duration) != len(seq):
             raise ValueError(f"min_duration: expected {len(seq)} values, got {self.settings.min_duration!r}")
         if self.settings.anchor not in self.robot.contact_frames:
@@ -129,8 +131,14 @@ class GaitNLP:
                        B.PowerSplit(L, r.actuated) if self.settings.power == "split" else B.PowerSlack(L, r.actuated)]
         if self.index1:
             self.blocks.append(B.ContactAcceleration(L, masks, self.t, self.nvec))
+        mid = None
         if self.settings.midpoint_clearance:
-            self.blocks.append(B.MidpointDistance(L, masks, self.terrain))
+            mid = B.MidpointDistance(L, masks, self.terrain)
+            self.blocks.append(mid)
+        if not self.terrain.planar and self.settings.sole_points > 0:
+            k = self.settings.sole_points
+            self.blocks.append(B.SoleClearance(L, masks, self.terrain, self._feet(),
+                                               fractions=tuple((i + 1) / (k + 1) for i in range(k)), mid=mid))
         for n in range(nd):
             nxt = self.seq.next_domain(n)
             periodic = self.seq.transitions[n].relabel
@@ -189,6 +197,11 @@ class GaitNLP:
             out.append(tuple(sorted(idx)))
         return tuple(out)
 
+    def _feet(self):
+        """(c1, c2) pairs of contact points on one body (heel, toe of each foot)."""
+        b = self.robot.contact_body
+        return [(c1, c2) for c2 in range(len(b)) for c1 in range(c2) if b[c1] == b[c2]]
+
     def _probe_masks(self, probes=4):
         """Structural nonzeros of the per-node derivatives, from seeded random states."""
         r, T = self.robot, self.terms
@@ -232,6 +245,10 @@ class GaitNLP:
         # configuration
         qlo = r.q_lower.copy(); qhi = r.q_upper.copy()
         qlo[0], qhi[0] = s.base_x; qlo[1], qhi[1] = s.base_z; qlo[2], qhi[2] = s.pitch_range
+        # base_z is above the ground: widen it by the terrain's height range over
+        # x in [-0.5, 1.5] m, a step's reach (nothing changes on flat ground)
+        hx = self.terrain.height(np.linspace(-0.5, 1.5, 401))
+        qlo[1] += min(0.0, float(hx.min())); qhi[1] += max(0.0, float(hx.max()))
         lb[idx(L.sl_q)] = qlo; ub[idx(L.sl_q)] = qhi
         vmax = r.velocity_limit.copy()
         if s.joint_speed is not None:
@@ -345,7 +362,11 @@ class GaitNLP:
                     c_next = int(np.nonzero(r.relabel.contact_perm == c)[0][0])
                 if free_t_first.get((nxt, c_next)):
                     lb[it] = ub[it] = 0.0
-        lb[L.d_idx], ub[L.d_idx] = s.d_min, s.travel_max
+        # COM travel d >= d_min (Eq. 8); where the terrain fixes the step run (stairs)
+        # d equals it on a periodic gait, so d_min above the run would be infeasible
+        run = self.terrain.step_run
+        self.d_lower = s.d_min if run is None else min(s.d_min, 0.9 * run)
+        lb[L.d_idx], ub[L.d_idx] = self.d_lower, s.travel_max
         self.lb, self.ub = lb, ub
         # constraint bounds, block by block
         cl, cu = [], []
@@ -364,6 +385,19 @@ class GaitNLP:
                 act = (self.modes[a] == ACTIVE) | (self.modes[b_] == ACTIVE)
                 lo_act = -s.band_position if self.index1 else -INF
                 lo_ = np.where(act, lo_act, 0.0).ravel(); hi_ = np.full(blk.rows, INF)
+            elif isinstance(blk, B.SoleClearance):
+                lo_act = -s.band_position if self.index1 else -INF
+                c_feet = [list(f) for f in blk.feet]
+                nb = len(blk.b)
+
+                def act_rows(active):  # active: (K, nc) bool -> (K * nf * nb,)
+                    A = np.stack([active[:, f].any(axis=1) for f in c_feet], axis=1)  # (K, nf)
+                    return np.repeat(A[..., None], nb, axis=2).ravel()
+                parts = [act_rows(self.modes == ACTIVE)]
+                if blk.mid is not None:
+                    a, b_ = blk.mid.pairs[:, 0], blk.mid.pairs[:, 1]
+                    parts.append(act_rows((self.modes[a] == ACTIVE) | (self.modes[b_] == ACTIVE)))
+                lo_ = np.where(np.concatenate(parts), lo_act, 0.0); hi_ = np.full(blk.rows, INF)
             cl.append(lo_); cu.append(hi_)
         self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
 

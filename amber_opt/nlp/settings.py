@@ -25,8 +25,10 @@ class Settings:
         0.063, dt [0.022, 0.073, 0.015, 1e-5] vs the paper's 0.096 and
         [0.030, 0.030, 0.014, 1e-5]); at 0.5 m they converge as well but
         D1 and D3 sit at their 0.05 s minimum and COT is 0.012-0.07.
-    pitch_range : (float, float), default (-0.15, 0.15)
-        Torso pitch bounds (rad), the paper's flat-ground value.
+    pitch_range : (float, float) or None, default None
+        Torso pitch bounds (rad). None: the paper's value for the terrain
+        (``Terrain.default_pitch_range``): +-0.15 on flat ground and stairs,
+        +-max(0.15, |alpha|) on a ramp. The resolved value is recorded.
     min_duration : tuple of float, default (0.05, 0.05, 0.05, 0.0)
         Minimum duration of each domain (s); sets the lower bound of dt_n to
         ``max(dt_bounds[0], min_duration[n] / intervals_n)``. The paper's
@@ -56,6 +58,10 @@ class Settings:
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
         index1: |gamma| bound at active nodes (m/s).
+    sole_points : int, default 3
+        On terrains that are not planar (stairs): points of each sole, evenly
+        between heel and toe, kept above the surface at every node and, with
+        ``midpoint_clearance``, between nodes (a stair edge under the arch).
     base_x : (float, float), default (-1.0, 3.0)
     base_z : (float, float), default (0.5, 1.1)
         Hip position bounds (m).
@@ -84,7 +90,7 @@ class Settings:
 
     mu: float = 0.6
     d_min: float = 1.0
-    pitch_range: tuple = (-0.15, 0.15)
+    pitch_range: tuple | None = None
     min_duration: tuple = (0.05, 0.05, 0.05, 0.0)
     dt_bounds: tuple = (1e-5, 0.5)
     transcription: str = "index1"
@@ -104,6 +110,7 @@ class Settings:
     midpoint_clearance: bool = True
     band_position: float = 1e-4
     band_velocity: float = 1e-3
+    sole_points: int = 3
 
     @classmethod
     def from_kwargs(cls, **kw) -> "Settings":
@@ -130,9 +137,15 @@ class Settings:
         lo, hi = self.dt_bounds
         if not (0 < lo < hi):
             raise ValueError(f"dt_bounds: expected 0 < lo < hi, got {self.dt_bounds!r}")
-        lo, hi = self.pitch_range
-        if not lo < hi:
-            raise ValueError(f"pitch_range: expected lo < hi, got {self.pitch_range!r}")
+        if self.pitch_range is not None:
+            try:
+                lo, hi = (float(v) for v in self.pitch_range)
+            except (TypeError, ValueError):
+                raise ValueError(f"pitch_range: expected (lo, hi) in rad or None, got {self.pitch_range!r}") from None
+            if not lo < hi:
+                raise ValueError(f"pitch_range: expected lo < hi, got {self.pitch_range!r}")
+        if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
+            raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

@@ -1,0 +1,148 @@
+"""Terrains (Eqs. 16-17): distance derivatives, geometry, equivalences, NLP Jacobians on ramps and stairs."""
+import pickle
+
+import numpy as np
+import pytest
+
+from amber_opt import Flat, GaitNLP, Ramp, Stairs
+from amber_opt.solve import terrain_from_repr
+from amber_opt.terrain import parse_terrain
+from test_nlp import SMALL, check_jacobian
+
+TERRAINS = [Flat(), Ramp(0.2), Ramp(-0.1), Stairs(0.1), Stairs(-0.1), Stairs(0.08, w=0.4, w_front=0.1),
+            Stairs(0.08, sharpness=0.01), Stairs(-0.1, profile="literal"), Stairs(0)]
+
+
+def _points(terrain, seed, n=40):
+    rng = np.random.default_rng(seed)
+    px = rng.uniform(-1.2, 1.6, n)
+    pz = rng.uniform(-0.3, 0.3, n)
+    if isinstance(terrain, Stairs) and terrain.h != 0:
+        e = terrain.edges(-1.2, 1.6)
+        if terrain.profile == "literal":
+            # its derivative exists away from the edges only
+            keep = np.min(np.abs(px[:, None] - e[None, :]), axis=1) > 1e-4
+            px, pz = px[keep], pz[keep]
+        else:
+            # and through the smooth blends, where the slope is steep
+            shift = -np.sign(terrain.h) * 7 * terrain.sharpness
+            near = (e[:, None] + shift + terrain.sharpness * rng.uniform(-4, 4, (len(e), 5))).ravel()
+            px = np.r_[px, near]; pz = np.r_[pz, rng.uniform(-0.3, 0.3, len(near))]
+    return px, pz
+
+
+@pytest.mark.parametrize("terrain", TERRAINS, ids=repr)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_distance_gradient_fd(terrain, seed):
+    px, pz = _points(terrain, seed)
+    gx, gz = terrain.distance_grad(px, pz)
+    h = 1e-7
+    fx = (terrain.distance(px + h, pz) - terrain.distance(px - h, pz)) / (2 * h)
+    fz = (terrain.distance(px, pz + h) - terrain.distance(px, pz - h)) / (2 * h)
+    scale = max(1.0, np.abs(gx).max())
+    assert np.abs(gx - fx).max() < 1e-6 * scale
+    assert np.abs(gz - fz).max() < 1e-6
+
+
+@pytest.mark.parametrize("terrain", TERRAINS, ids=repr)
+def test_pickle_and_repr_recreate(terrain):
+    assert pickle.loads(pickle.dumps(terrain)) == terrain
+    assert eval(repr(terrain)) == terrain  # noqa: S307
+    assert terrain_from_repr(repr(terrain)) == terrain
+
+
+def test_frames_and_normals():
+    t, n = Ramp(0.2).frame()
+    assert np.allclose(t, [np.cos(0.2), np.sin(0.2)]) and np.allclose(n, [-np.sin(0.2), np.cos(0.2)])
+    # the normal is the distance gradient's direction on a ramp
+    gx, gz = Ramp(0.2).distance_grad(np.array([0.3]), np.array([0.0]))
+    g = np.array([gx[0], gz[0]])
+    assert np.allclose(g / np.linalg.norm(g), n)
+    assert np.allclose(Stairs(0.1).normal(np.zeros(3)), [[0, 1]] * 3)
+    assert np.allclose(Stairs(0.1).tangent(np.zeros(2)), [[1, 0]] * 2)
+
+
+def test_stairs_geometry():
+    S = Stairs(0.1)            # w = 0.5, w_front = 0.15, w_back = -0.35
+    assert S.front == pytest.approx(0.15) and S.back == pytest.approx(-0.35)
+    assert S.step_run == 0.5 and S.step_height == 0.1 and S.step_slope == 0.0 and not S.planar
+    L = S.literal()
+    # Eq. 17 on the three treads a step touches: -h behind w_back, 0 between, +h ahead of w_front
+    assert np.allclose(L.height([-0.4, -0.3, 0.0, 0.14, 0.16, 0.6]), [-0.1, 0, 0, 0, 0.1, 0.1])
+    # the stance foot's tread (x in [-0.2, 0]) and the landing tread (x in [0.3, 0.5]) are level
+    assert np.allclose(S.height(np.linspace(-0.25, 0.05, 31)), 0.0, atol=1e-6)  # 13 sharpness from the blend
+    assert np.allclose(S.height(np.linspace(0.25, 0.55, 31)), 0.1, atol=1e-6)
+    # the smooth surface contains the real one (to exp(-7) h) on ascent and descent
+    for T in (Stairs(0.1), Stairs(-0.1), Stairs(0.08, sharpness=0.01)):
+        x = np.linspace(-1.5, 1.5, 200001)
+        gap = T.height(x) - T.literal().height(x)
+        assert gap.min() > -np.exp(-7) * abs(T.h) * 1.01
+        assert np.abs(np.diff(T.height(x))).max() < 1e-4  # continuous at this resolution
+    assert Stairs(0).planar and Stairs(0).step_run is None
+
+
+def test_pitch_range_rule():
+    assert GaitNLP(Flat(), nodes=SMALL).settings.pitch_range == (-0.15, 0.15)
+    assert GaitNLP(Ramp(0.1), nodes=SMALL).settings.pitch_range == (-0.15, 0.15)
+    assert GaitNLP(Ramp(-0.2), nodes=SMALL).settings.pitch_range == (-0.2, 0.2)
+    assert GaitNLP(Ramp(0.2), nodes=SMALL, pitch_range=(-0.2, 0.1)).settings.pitch_range == (-0.2, 0.1)
+
+
+@pytest.mark.parametrize("other", [Ramp(0.0), Stairs(0.0), Stairs(0.0, w=0.3, profile="literal")], ids=repr)
+def test_zero_terrains_are_flat(other):
+    a, b = GaitNLP(Flat(), nodes=SMALL), GaitNLP(other, nodes=SMALL)
+    for seed in (0, 1):
+        x = a.random_guess(seed, "uniform")
+        assert np.array_equal(a.constraints(x), b.constraints(x))
+        assert np.array_equal(a.jacobian(x), b.jacobian(x))
+    assert np.array_equal(a.lb, b.lb) and np.array_equal(a.ub, b.ub)
+    assert np.array_equal(a.cl, b.cl) and np.array_equal(a.cu, b.cu)
+    assert [blk.name for blk in a.blocks] == [blk.name for blk in b.blocks]
+
+
+@pytest.mark.parametrize("terrain", [Ramp(0.2), Stairs(0.1, sharpness=0.01), Stairs(-0.1)], ids=repr)
+@pytest.mark.parametrize("seed", [3, 4])
+def test_nlp_jacobian_fd_on_terrains(terrain, seed):
+    nlp = GaitNLP(terrain, nodes=SMALL)
+    assert ("sole_clearance" in nlp.row_offsets) == (not terrain.planar)
+    x = nlp.random_guess(seed, "uniform")
+    if not terrain.planar:
+        # put the feet where the smooth profile is steep, so its derivative is exercised
+        L = nlp.layout
+        x[L.node_off + L.sl_q.start] = np.linspace(-0.5, 0.9, L.N) + 0.1 * np.sin(np.arange(L.N))
+    check_jacobian(nlp, x)
+
+
+def test_stairs_periodic_map_and_travel():
+    nlp = GaitNLP(Stairs(0.08), nodes=SMALL)           # d_min = 1.0 > w: travel bound follows the run
+    assert nlp.d_lower == pytest.approx(0.45)
+    o0, o1 = nlp.row_offsets["periodic"]
+    cl, cu = nlp.bounds_all()
+    blk = next(b for b in nlp.blocks if b.name == "periodic")
+    z_row = o0 + blk.q_rows.index(1)
+    assert cl[z_row] == cu[z_row] == -0.08
+    run_row = o0 + blk.v_row0 + nlp.robot.nv
+    assert cl[run_row] == cu[run_row] == 0.5
+
+
+@pytest.mark.parametrize("text,expect", [("flat", Flat()), ("ramp:-0.1", Ramp(-0.1)), ("stairs:0.08", Stairs(0.08)),
+                                         ("stairs:-0.1,0.4", Stairs(-0.1, w=0.4)),
+                                         ("stairs:0.1,0.5,literal", Stairs(0.1, profile="literal"))])
+def test_parse_terrain(text, expect):
+    assert parse_terrain(text) == expect
+
+
+@pytest.mark.parametrize("text,field", [("hill", "terrain"), ("ramp:abc", "terrain"), ("ramp:0.9", "alpha"),
+                                        ("stairs:x", "terrain"), ("stairs:0.5", "h"), ("stairs:0.1,0.01", "w"),
+                                        ("stairs:0.1,0.5,bumpy", "profile")])
+def test_parse_terrain_errors_name_the_field(text, field):
+    with pytest.raises(ValueError, match=field):
+        parse_terrain(text)
+
+
+@pytest.mark.parametrize("kw,field", [(dict(h=float("nan")), "h"), (dict(h=0.1, w=-1), "w"),
+                                      (dict(h=0.1, w_front=0.6), "w_front"), (dict(h=0.1, sharpness=0.5), "sharpness"),
+                                      (dict(h=True), "h")])
+def test_stairs_bad_input(kw, field):
+    with pytest.raises(ValueError, match=field):
+        Stairs(**kw)

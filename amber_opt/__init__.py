@@ -17,3 +17,14 @@ from .solve import GaitResult, solve_gait  # noqa: E402
 from .verify import verify  # noqa: E402
 
 __all__ += ["Flat", "Ramp", "Stairs", "Terrain", "GaitNLP", "GaitResult", "solve_gait", "verify"]
+from .sweep import SweepResult, load_sweep, sweep  # noqa: E402
+
+__all__ += ["sweep", "SweepResult", "load_sweep"]
+
+
+def __getattr__(name):
+    """Submodules with heavy imports (matplotlib) load on first use: ``amber_opt.plots``."""
+    if name in ("plots",):
+        import importlib
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'amber_opt' has no attribute {name!r}")

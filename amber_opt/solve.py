@@ -9,6 +9,7 @@ in the rows' own units), so a converged gait satisfies its dynamics to 1e-6.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 import traceback
@@ -114,7 +115,11 @@ class GaitResult:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             arrays = {k: z[k] for k in cls._ARRAYS if k in z}
-        meta.pop("version", None)
+        names = {f.name for f in dataclasses.fields(cls)}
+        if "q" not in arrays:
+            raise ValueError(f"path: {str(path)!r} holds no trajectories (a sweep keeps them for converged "
+                             f"runs only; status {meta.get('status')!r})")
+        meta = {k: v for k, v in meta.items() if k in names}  # sweep files carry more
         meta["terrain"] = terrain_from_repr(meta["terrain"])
         meta["nodes"] = tuple(meta["nodes"])
         return cls(**meta, **arrays)
@@ -225,7 +230,7 @@ def _check_guess(initial_guess, n):
 def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess=None,
                ipopt_options: dict | None = None, robot: RobotModel | None = None,
                guess: str = "rand", scaling: bool = True, progress=None, stages=None,
-               **settings) -> GaitResult:
+               soften: bool = True, **settings) -> GaitResult:
     """Solve one periodic walking step on ``terrain`` from a seeded random guess.
 
     Parameters
@@ -248,10 +253,15 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     progress : callable(iter, obj, inf_pr, inf_du), optional
     stages : list of dict, optional
         Preliminary solves, each a dict of setting overrides (e.g.
-        ``[{"band_position": 1e-3, "band_velocity": 1e-2}]``); each stage
+        ``[{"band_position": 1e-3, "band_velocity": 1e-2}]``), optionally with
+        a ``"terrain"`` to solve instead (e.g. a softer staircase); each stage
         warm-starts the next, the last solve uses ``settings``. Iterations and
         time are summed; the status is the final solve's. A preliminary stage
         that fails still hands its iterate on.
+    soften : bool, default True
+        On a terrain with a planar stand-in (``terrain.softened()``: stairs'
+        mean slope) and no ``initial_guess``, solve the stand-in first and
+        warm-start the terrain from it (a first stage; see ``stages``).
     **settings
         NLP settings (:class:`amber_opt.nlp.Settings`).
 
@@ -261,21 +271,25 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         Never raises for a solver failure: ``success`` is False and ``status``
         holds IPOPT's status.
     """
+    soft = getattr(terrain, "softened", lambda: None)() if soften and initial_guess is None else None
+    if soft is not None:
+        stages = [{"terrain": soft}] + list(stages or [])
     if stages:
         if not isinstance(stages, (list, tuple)) or not all(isinstance(st, dict) for st in stages):
             raise TypeError(f"stages: expected a list of dicts of settings, got {stages!r}")
         x, its, tim, hist = initial_guess, 0, 0.0, []
         for k, st in enumerate(stages):
             kw = dict(settings); kw.update(st)
-            g = solve_gait(terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
-                           robot=robot, guess=guess, scaling=scaling, progress=progress, **kw)
+            stage_terrain = kw.pop("terrain", terrain)  # a stage may solve a softer terrain
+            g = solve_gait(stage_terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
+                           robot=robot, guess=guess, scaling=scaling, progress=progress, soften=False, **kw)
             its += g.iterations; tim += g.solve_time
-            hist.append(dict(settings=st, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
+            hist.append(dict(settings={k_: (repr(v) if k_ == "terrain" else v) for k_, v in st.items()}, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
             x = g.x
             if g.status == "Interrupted":
                 return g
         g = solve_gait(terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
-                       robot=robot, guess=guess, scaling=scaling, progress=progress, **settings)
+                       robot=robot, guess=guess, scaling=scaling, progress=progress, soften=False, **settings)
         hist.append(dict(settings={}, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
         g.iterations += its; g.solve_time += tim
         g.seed = int(seed) if initial_guess is None else None

@@ -138,7 +138,7 @@ class Ramp(Terrain):
         return f"Ramp({self.alpha!r})"
 
 
-PROFILES = ("smooth", "literal")
+PROFILES = ("smooth", "literal", "ramp")
 #: the smooth profile's blend sits this many sharpness widths off the edge
 SMOOTH_OFFSET = 7.0
 
@@ -176,6 +176,9 @@ class Stairs(Terrain):
     profile : {"smooth", "literal"}, default "smooth"
         ``"literal"``: Eq. 17's step function, whose derivative is zero except
         at the edges (the solver does not see the step coming).
+        ``"ramp"``: the staircase's mean slope ``h / w`` through the tread
+        centres, a planar stand-in that :func:`amber_opt.solve_gait` solves
+        first from a random guess (see :meth:`softened`).
         ``"smooth"``: each edge a logistic blend ``h sigma((x - e') / sharpness)``
         placed on the lower tread's side of the edge, ``e' = e - sign(h) 7
         sharpness``, so that the smooth surface contains the real one: it is
@@ -185,7 +188,12 @@ class Stairs(Terrain):
         Width of the smooth profile's blend (m): 90 % of the rise happens over
         ``4.4 sharpness``, ending ``4.8 sharpness`` before the riser on ascent
         (after it on descent); feet standing on a tread must keep
-        ``12 sharpness`` (6 cm) from its edges.
+        ``12 sharpness`` (6 cm) from its edges. At most w / 10.
+    offset : float or None, default None
+        How far the blend sits on the lower tread's side of the edge (m);
+        None: ``7 sharpness`` (see ``profile``). 0 centres the blend on the
+        edge (a softer staircase for a preliminary solve stage; it cuts the
+        corners).
     """
 
     h: float = 0.0
@@ -193,6 +201,7 @@ class Stairs(Terrain):
     w_front: float | None = None
     profile: str = "smooth"
     sharpness: float = 0.005
+    offset: float | None = None
 
     def __post_init__(self):
         def num(name, v):
@@ -211,9 +220,13 @@ class Stairs(Terrain):
         if self.profile not in PROFILES:
             raise ValueError(f"profile: expected one of {PROFILES}, got {self.profile!r}")
         num("sharpness", self.sharpness)
-        if not 0 < self.sharpness <= 0.02 * self.w:
-            raise ValueError(f"sharpness: expected 0 < sharpness <= {0.02 * self.w:g} m (w / 50), "
+        if not 0 < self.sharpness <= 0.1 * self.w:
+            raise ValueError(f"sharpness: expected 0 < sharpness <= {0.1 * self.w:g} m (w / 10), "
                              f"got {self.sharpness!r}")
+        if self.offset is not None:
+            num("offset", self.offset)
+            if not 0 <= self.offset < 0.5 * self.w:
+                raise ValueError(f"offset: expected 0 <= offset < {0.5 * self.w:g} m, got {self.offset!r}")
 
     # geometry
     @property
@@ -227,7 +240,24 @@ class Stairs(Terrain):
 
     @property
     def planar(self):
-        return self.h == 0
+        return self.h == 0 or self.profile == "ramp"
+
+    def softened(self):
+        """The planar stand-in solved first (None when this is planar already).
+
+        A random guess puts the feet anywhere along x; on the real staircase
+        a foot that starts across an edge stays there (the distance is flat on
+        both sides, so the restoration phase has no direction to move it:
+        measured, 3 of 3 seeds Infeasible_Problem_Detected on Stairs(0.08) at
+        nodes (9, 9, 9, 3), the stance foot straddling the riser behind it).
+        On the mean slope the feet can slide to where the anchor and the step
+        run put them, which is mid-tread; the staircase is then solved from
+        there.
+        """
+        if self.planar:
+            return None
+        import dataclasses
+        return dataclasses.replace(self, profile="ramp", offset=None)
 
     @property
     def step_height(self):
@@ -259,12 +289,16 @@ class Stairs(Terrain):
             return np.zeros_like(px), np.zeros_like(px)
         if self.profile == "literal":
             return self.h * self.tread(px), np.zeros_like(px)
+        if self.profile == "ramp":
+            slope = self.h / self.w
+            return slope * (px - 0.5 * (self.back + self.front)), np.full_like(px, slope)
         # smooth: the literal level of the nearest edge's lower tread plus a
         # logistic for that edge and its three neighbours on each side (the
-        # omitted edges are >= 2.5 w away: their tails are below 1e-50 h for
-        # sharpness <= w / 50)
+        # omitted edges are >= 2.5 w away: their tails are below 2e-11 h for
+        # sharpness <= w / 10, below 1e-100 h at the default)
         s = self.sharpness
-        shift = -math.copysign(SMOOTH_OFFSET * s, self.h)
+        off = SMOOTH_OFFSET * s if self.offset is None else float(self.offset)
+        shift = -math.copysign(off, self.h)
         k = np.round((px - self.back - shift) / self.w)  # nearest edge index
         j = k[..., None] + np.arange(-3, 4)              # edges k-3 .. k+3
         z = (px[..., None] - (self.back + shift + j * self.w)) / s
@@ -291,6 +325,8 @@ class Stairs(Terrain):
             args.append(f"profile={self.profile!r}")
         if self.sharpness != 0.005:
             args.append(f"sharpness={self.sharpness!r}")
+        if self.offset is not None:
+            args.append(f"offset={self.offset!r}")
         return f"Stairs({', '.join(args)})"
 
 

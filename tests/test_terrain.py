@@ -141,7 +141,7 @@ def test_parse_terrain_errors_name_the_field(text, field):
 
 
 @pytest.mark.parametrize("kw,field", [(dict(h=float("nan")), "h"), (dict(h=0.1, w=-1), "w"),
-                                      (dict(h=0.1, w_front=0.6), "w_front"), (dict(h=0.1, sharpness=0.5), "sharpness"),
+                                      (dict(h=0.1, w_front=0.6), "w_front"), (dict(h=0.1, sharpness=0.5), "sharpness"), (dict(h=0.1, offset=-1), "offset"),
                                       (dict(h=True), "h")])
 def test_stairs_bad_input(kw, field):
     with pytest.raises(ValueError, match=field):

@@ -1,0 +1,390 @@
+"""Multi-start sweeps: one terrain solved from many seeded random guesses (Sec. V-C, Fig. 6).
+
+``sweep(terrain, n=200, seed=0, store=DIR)`` solves runs ``i = 0 .. n-1``,
+run ``i`` from the guess seed ``run_seed(seed, i)``, a 32-bit integer drawn by
+``numpy.random.SeedSequence([seed, i])``: a run's result depends only on
+(seed, i) and the parameters, never on which worker ran it or how many there
+were.
+
+Store layout (``DIR``)::
+
+    sweep.json         the parameters every run shares (terrain repr, nodes,
+                       settings, IPOPT options, guess kind, package version)
+    run_000012.npz     run 12: its parameters and result (GaitResult.save
+                       format; trajectories kept for converged runs only)
+
+Each run file is written atomically (temporary file, then ``os.replace``), in
+the main process as each run finishes, so an interrupted sweep (Ctrl-C, a
+killed worker or machine) loses no finished run and the next call with the
+same arguments solves only what is missing. A store made with other
+parameters is refused (:class:`StoreMismatch`), never mixed; ``n`` may grow.
+
+Executors. Default: a local process pool with one worker per core (MUMPS is
+not thread-safe and cyipopt problems do not pickle, so every worker builds its
+own NLP and is shipped only the terrain, seed and settings). Any
+``concurrent.futures.Executor`` works, e.g. Dask's
+``distributed.Client(address).get_executor()``. A run whose worker dies is
+retried alone once; if it kills its worker again it is recorded as failed
+(status ``Worker_Crashed``) and the sweep goes on.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import traceback
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .terrain import as_terrain
+
+#: the fields of every per-run record (public: SweepResult.table() rows)
+RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
+                 "step_time", "speed", "step_length", "max_violation", "error")
+
+DEFAULT_WALL_TIME = 300.0
+
+
+class StoreMismatch(ValueError):
+    """The store holds runs made with other parameters."""
+
+
+def run_seed(seed: int, i: int) -> int:
+    """Guess seed of run ``i`` of a sweep with base ``seed``."""
+    return int(np.random.SeedSequence([int(seed), int(i)]).generate_state(1)[0])
+
+
+def _solve_run(params: dict, i: int):
+    """Worker entry point: build the NLP here, solve run i, return (i, GaitResult or error)."""
+    for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(k, "1")
+    from .solve import solve_gait, terrain_from_repr
+    if os.environ.get("AMBER_OPT_TEST_CRASH_RUN") == str(i):  # fault injection for the test suite
+        os._exit(3)
+    try:
+        g = solve_gait(terrain_from_repr(params["terrain"]), seed=run_seed(params["seed"], i),
+                       nodes=tuple(params["nodes"]), ipopt_options=dict(params["ipopt_options"]),
+                       guess=params["guess"], **params["settings"])
+        return i, g, None
+    except Exception:  # recorded as a failed run, the sweep goes on
+        return i, None, traceback.format_exc()
+
+
+def _record(i: int, seed: int, g=None, error: str | None = None, status: str | None = None) -> dict:
+    if g is None:
+        return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
+                    solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
+                    step_length=math.nan, max_violation=math.nan, error=error)
+    return dict(index=i, seed=seed, success=bool(g.success), status=g.status, cot=float(g.cot),
+                solve_time=float(g.solve_time), iterations=int(g.iterations), dt=[float(d) for d in g.dt],
+                durations=[] if g.durations is None else [float(d) for d in g.durations],
+                step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
+                max_violation=float(g.max_violation), error=g.error)
+
+
+@dataclass
+class SweepResult:
+    """The runs of one sweep (``records``: one dict per run, by index)."""
+
+    terrain: object
+    params: dict
+    records: list
+    store: Path | None = None
+    wall_time: float = 0.0
+    solved_now: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.records)
+
+    @property
+    def converged(self) -> list:
+        return [r for r in self.records if r["success"]]
+
+    @property
+    def cots(self) -> np.ndarray:
+        """COT of every converged run."""
+        return np.array([r["cot"] for r in self.converged])
+
+    def counts(self) -> dict:
+        """Number of runs by IPOPT status."""
+        out: dict = {}
+        for r in self.records:
+            out[r["status"]] = out.get(r["status"], 0) + 1
+        return out
+
+    def best(self):
+        """The converged run with the lowest COT, as a GaitResult (None if none converged)."""
+        ok = self.converged
+        if not ok:
+            return None
+        r = min(ok, key=lambda r: r["cot"])
+        if self.store is None:
+            return self.extra.get("gaits", {}).get(r["index"])
+        from .solve import GaitResult
+        return GaitResult.load(_run_path(self.store, r["index"]))
+
+    def table(self) -> list:
+        """Rows (dicts), one per run."""
+        return [dict(r) for r in self.records]
+
+    def to_dataframe(self):
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - optional
+            raise ImportError("to_dataframe needs pandas (pip install pandas); table() gives the same rows") from e
+        return pd.DataFrame(self.table())
+
+    def summary(self) -> str:
+        ok = self.converged
+        lines = [f"sweep of {self.terrain!r}: {len(ok)}/{self.n} converged "
+                 f"({', '.join(f'{k} {v}' for k, v in sorted(self.counts().items()))})"]
+        if ok:
+            c = self.cots
+            b = min(ok, key=lambda r: r["cot"])
+            lines.append(f"COT min {c.min():.4f} / median {np.median(c):.4f} / max {c.max():.4f}; best run "
+                         f"{b['index']} (seed {b['seed']}): step time {b['step_time']:.3f} s, speed {b['speed']:.3f} m/s, "
+                         f"dt [{', '.join(f'{d:.3g}' for d in b['dt'])}]")
+            ts = np.array([r["solve_time"] for r in ok])
+            lines.append(f"solve time of converged runs: median {np.median(ts):.1f} s, max {ts.max():.1f} s")
+        return "\n".join(lines)
+
+    def __repr__(self):
+        return f"SweepResult({self.terrain!r}, n={self.n}, converged={len(self.converged)})"
+
+
+def _run_path(store: Path, i: int) -> Path:
+    return Path(store) / f"run_{i:06d}.npz"
+
+
+def _params(terrain, seed, nodes, guess, settings, ipopt_options) -> dict:
+    from . import __version__
+    from .nlp.problem import _check_nodes
+    from .nlp.settings import Settings
+    Settings.from_kwargs(**settings)  # bad settings fail here, naming the field, before any worker starts
+    _check_nodes(nodes, 4)
+    return dict(terrain=repr(terrain), seed=int(seed), nodes=[int(k) for k in nodes], guess=str(guess),
+                settings=json.loads(json.dumps(settings)), ipopt_options=json.loads(json.dumps(ipopt_options)),
+                version=__version__)
+
+
+def _load_store(store: Path, params: dict) -> dict:
+    """Records already in the store, after checking its parameters."""
+    man = store / "sweep.json"
+    if man.exists():
+        have = json.loads(man.read_text())
+        diff = [k for k in params if have.get(k) != params[k]]
+        if diff:
+            k = diff[0]
+            raise StoreMismatch(f"store: {str(store)!r} holds runs made with other parameters "
+                                f"({k}: stored {have.get(k)!r}, asked {params[k]!r}); use another store")
+    elif any(store.glob("run_*.npz")):
+        raise StoreMismatch(f"store: {str(store)!r} holds run files but no sweep.json; use another store")
+    else:
+        store.mkdir(parents=True, exist_ok=True)
+        tmp = man.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(params, indent=1))
+        os.replace(tmp, man)
+    out = {}
+    for p in sorted(store.glob("run_*.npz")):
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+        except Exception:  # a torn file cannot exist (atomic writes), but a foreign one may
+            continue
+        rec = meta.get("sweep_record")
+        if rec is not None:
+            out[int(rec["index"])] = rec
+    return out
+
+
+def _write_run(store: Path, rec: dict, g, params: dict):
+    """One run file, atomically: the GaitResult format plus the sweep record."""
+    path = _run_path(store, rec["index"])
+    tmp = path.with_name(path.name + ".part.npz")
+    meta = dict(sweep_record=rec, sweep_params=params)
+    if g is not None:
+        from .solve import GaitResult, _json_default
+        if not g.success:  # keep figures, drop trajectories of failed runs
+            arrays = {}
+        else:
+            arrays = {k: np.asarray(getattr(g, k)) for k in GaitResult._ARRAYS if getattr(g, k) is not None}
+        m = {k: getattr(g, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
+                                       "max_violation", "cot", "cot_objective", "step_time", "step_length",
+                                       "speed", "seed", "total_mass", "settings", "ipopt_options", "stats", "error")}
+        m.update(terrain=repr(g.terrain), nodes=list(g.nodes), version=params["version"])
+        meta.update(m)
+        np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
+    else:
+        np.savez(tmp, meta=np.array(json.dumps(meta)))
+    os.replace(tmp, path)
+
+
+def load_sweep(store) -> SweepResult:
+    """The runs stored in ``store`` (no solving), in index order."""
+    store = Path(store)
+    man = store / "sweep.json"
+    if not man.exists():
+        raise FileNotFoundError(f"store: no sweep in {str(store)!r} (sweep.json missing)")
+    params = json.loads(man.read_text())
+    recs = _load_store(store, params)
+    from .solve import terrain_from_repr
+    return SweepResult(terrain_from_repr(params["terrain"]), params, [recs[i] for i in sorted(recs)], store)
+
+
+def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Executor | None = None,
+          nodes=(21, 21, 21, 5), progress: bool = True, workers: int | None = None,
+          max_wall_time: float = DEFAULT_WALL_TIME, guess: str = "rand", ipopt_options: dict | None = None,
+          **solve_settings) -> SweepResult:
+    """Solve ``terrain`` from ``n`` seeded random guesses; resumable, parallel.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    n : int, default 200
+        Number of runs (the paper's study: 200 per terrain).
+    seed : int, default 0
+        Base seed; run i starts from the guess seed ``run_seed(seed, i)``.
+    store : path or None, default "runs/sweep"
+        Directory of run files (see the module doc). None keeps results in
+        memory only (nothing resumable).
+    executor : concurrent.futures.Executor, optional
+        Default: a process pool of ``workers`` (default one per core). Dask:
+        ``distributed.Client(...).get_executor()``.
+    nodes : tuple of odd int, default (21, 21, 21, 5)
+    progress : bool, default True
+        A tqdm bar: runs done, converged so far, best COT, ETA.
+    max_wall_time : float, default 300
+        Per-run wall-time limit (s), IPOPT's ``max_wall_time``.
+    guess : str, default "rand"
+        Guess kind (see :meth:`GaitNLP.random_guess`).
+    ipopt_options : dict, optional
+    **solve_settings
+        NLP settings (:class:`amber_opt.nlp.Settings`), the same for every run.
+    """
+    terrain = as_terrain(terrain)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n: expected a positive number of runs, got {n!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected an integer >= 0, got {seed!r}")
+    if not (isinstance(max_wall_time, (int, float)) and max_wall_time > 0):
+        raise ValueError(f"max_wall_time: expected seconds > 0, got {max_wall_time!r}")
+    if executor is not None and not isinstance(executor, Executor):
+        raise TypeError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}")
+    opts = dict(ipopt_options or {})
+    opts.setdefault("max_wall_time", float(max_wall_time))
+    params = _params(terrain, seed, nodes, guess, solve_settings, opts)
+    store_p = None if store is None else Path(store)
+    done = _load_store(store_p, params) if store_p is not None else {}
+    todo = [i for i in range(n) if i not in done]
+    gaits = {}
+    t0 = time.time()
+    bar = _bar(progress, n, len(done), terrain)
+    state = dict(conv=sum(1 for i, r in done.items() if i < n and r["success"]),
+                 best=min((r["cot"] for i, r in done.items() if i < n and r["success"]), default=math.nan))
+
+    def finish(i, g, err, status=None):
+        if g is not None and g.status == "Interrupted":
+            return  # Ctrl-C reached the worker: not a result, solved again next time
+        rec = _record(i, run_seed(seed, i), g, err, status)
+        done[i] = rec
+        if store_p is not None:
+            _write_run(store_p, rec, g, params)
+        elif g is not None and g.success:
+            gaits[i] = g
+        if rec["success"]:
+            state["conv"] += 1
+            state["best"] = rec["cot"] if math.isnan(state["best"]) else min(state["best"], rec["cot"])
+        if bar is not None:
+            bar.set_postfix(converged=state["conv"], best_cot=f"{state['best']:.4f}", refresh=False)
+            bar.update(1)
+
+    try:
+        if todo:
+            if executor is not None:
+                _run_on(executor, params, todo, finish)
+            else:
+                _run_local(params, todo, finish, workers or os.cpu_count() or 1)
+    finally:
+        if bar is not None:
+            bar.close()
+    missing = [i for i in range(n) if i not in done]
+    if missing:  # only interrupted runs can be missing
+        raise KeyboardInterrupt(f"sweep interrupted: {len(missing)} of {n} runs not finished; "
+                                f"call again with the same store to resume")
+    recs = [done[i] for i in range(n)]
+    return SweepResult(terrain, params, recs, store_p, time.time() - t0, len(todo), dict(gaits=gaits))
+
+
+def _bar(progress, n, initial, terrain):
+    if not progress:
+        return None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return None
+    return tqdm(total=n, initial=initial, desc=f"sweep {terrain!r}", unit="run", dynamic_ncols=True)
+
+
+def _run_on(executor, params, todo, finish):
+    futs = {executor.submit(_solve_run, params, i): i for i in todo}
+    try:
+        for f in as_completed(futs):
+            i = futs[f]
+            try:
+                _, g, err = f.result()
+                finish(i, g, err)
+            except Exception as e:  # the worker died (Dask: KilledWorker) or the task could not run
+                finish(i, None, f"{type(e).__name__}: {e}", "Worker_Crashed")
+    except KeyboardInterrupt:
+        for f in futs:
+            f.cancel()
+        raise
+
+
+def _run_local(params, todo, finish, workers):
+    """Process pool; a broken pool is rebuilt, suspects are retried alone."""
+    pending = list(todo)
+    suspects: list = []
+    while pending or suspects:
+        if suspects:  # one at a time, so a crash names its run
+            i = suspects.pop(0)
+            with ProcessPoolExecutor(1) as ex:
+                try:
+                    _, g, err = ex.submit(_solve_run, params, i).result()
+                    finish(i, g, err)
+                except BrokenProcessPool as e:
+                    finish(i, None, f"the worker process died while solving this run ({e})", "Worker_Crashed")
+            continue
+        ex = ProcessPoolExecutor(min(workers, len(pending)))
+        futs = {ex.submit(_solve_run, params, i): i for i in pending}
+        pending = []
+        finished = set()
+        try:
+            for f in as_completed(futs):
+                i = futs[f]
+                try:
+                    _, g, err = f.result()
+                except BrokenProcessPool:
+                    break
+                finish(i, g, err)
+                finished.add(i)
+        except KeyboardInterrupt:
+            for f in futs:
+                f.cancel()
+            ex.shutdown(wait=False, cancel_futures=True)
+            for p in list(getattr(ex, "_processes", {}).values()):
+                p.terminate()
+            raise
+        ex.shutdown(wait=True, cancel_futures=True)
+        # the pool broke: the runs in flight (the first unfinished ones, in
+        # submission order) are suspects and run alone; the rest go back
+        unfinished = [i for i in futs.values() if i not in finished]
+        suspects.extend(unfinished[:workers])
+        pending = unfinished[workers:]

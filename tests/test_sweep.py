@@ -1,0 +1,131 @@
+"""Multi-start sweeps: seeds, resumable store, executors (process pool, Dask), faults, histograms."""
+import json
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from amber_opt import Flat, GaitResult, Ramp, sweep
+from amber_opt.sweep import StoreMismatch, _solve_run, run_seed
+
+TINY = (5, 5, 5, 3)
+# 60 iterations: some runs converge, some stop at the limit; either way a
+# deterministic record, and each run takes about a second
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 60}, progress=False)
+
+
+def _key(rec):
+    return (rec["index"], rec["seed"], rec["success"], rec["status"], rec["iterations"],
+            None if math.isnan(rec["cot"]) else round(rec["cot"], 12))
+
+
+def test_run_seeds_are_seedsequence_draws():
+    assert run_seed(0, 3) == int(np.random.SeedSequence([0, 3]).generate_state(1)[0])
+    assert len({run_seed(0, i) for i in range(100)}) == 100
+    assert run_seed(0, 1) != run_seed(1, 0)
+
+
+def test_resume_solves_only_missing_runs(tmp_path):
+    store = tmp_path / "flat"
+    a = sweep(Flat(), n=4, seed=0, store=store, workers=2, **FAST)
+    assert a.solved_now == 4 and a.n == 4
+    assert sorted(p.name for p in store.glob("run_*.npz")) == [f"run_{i:06d}.npz" for i in range(4)]
+    assert not list(store.glob("*.part*")), "temporary files left behind"
+    os.remove(store / "run_000002.npz")
+    b = sweep(Flat(), n=4, seed=0, store=store, workers=2, **FAST)
+    assert b.solved_now == 1
+    assert [_key(r) for r in a.records] == [_key(r) for r in b.records]
+    c = sweep(Flat(), n=4, seed=0, store=store, workers=2, **FAST)
+    assert c.solved_now == 0 and [_key(r) for r in c.records] == [_key(r) for r in a.records]
+    # n may grow: only the new runs are solved
+    d = sweep(Flat(), n=5, seed=0, store=store, workers=2, **FAST)
+    assert d.solved_now == 1 and d.n == 5
+    # records hold the public fields; counts add up
+    for r in d.table():
+        for k in ("seed", "success", "status", "cot", "solve_time", "iterations", "dt", "step_time", "speed"):
+            assert k in r
+    assert sum(d.counts().values()) == 5
+    # each run file holds its parameters; converged ones load as a GaitResult
+    for rec in d.records:
+        path = store / f"run_{rec['index']:06d}.npz"
+        with np.load(path) as z:
+            meta = json.loads(str(z["meta"]))
+            assert meta["sweep_params"]["terrain"] == "Flat()" and meta["sweep_params"]["nodes"] == list(TINY)
+            assert ("q" in z.files) == rec["success"] == meta["sweep_record"]["success"]
+        if rec["success"]:
+            g = GaitResult.load(path)
+            assert g.seed == rec["seed"] == run_seed(0, rec["index"]) and g.terrain == Flat()
+        else:
+            with pytest.raises(ValueError, match="no trajectories"):
+                GaitResult.load(path)
+    best = d.best()
+    if d.converged:
+        assert isinstance(best, GaitResult) and best.cot == pytest.approx(min(d.cots))
+
+
+def test_same_results_with_one_and_two_workers(tmp_path):
+    one = sweep(Flat(), n=3, seed=7, store=tmp_path / "w1", workers=1, **FAST)
+    two = sweep(Flat(), n=3, seed=7, store=tmp_path / "w2", workers=2, **FAST)
+    assert [_key(r) for r in one.records] == [_key(r) for r in two.records]
+    # and with any concurrent.futures executor, in memory
+    mem = sweep(Flat(), n=3, seed=7, store=None, executor=ThreadPoolExecutor(1), **FAST)
+    assert [_key(r) for r in mem.records] == [_key(r) for r in one.records]
+
+
+def test_store_with_other_parameters_is_refused(tmp_path):
+    store = tmp_path / "s"
+    sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST)
+    with pytest.raises(StoreMismatch, match="terrain"):
+        sweep(Ramp(0.1), n=1, seed=0, store=store, workers=1, **FAST)
+    with pytest.raises(StoreMismatch, match="seed"):
+        sweep(Flat(), n=1, seed=1, store=store, workers=1, **FAST)
+    with pytest.raises(StoreMismatch, match="settings"):
+        sweep(Flat(), n=1, seed=0, store=store, workers=1, mu=0.8, **FAST)
+
+
+@pytest.mark.parametrize("kw,field", [(dict(n=0), "n"), (dict(seed=-1), "seed"), (dict(mu=-1), "mu"),
+                                      (dict(nodes=(4, 5, 5, 3)), "nodes"), (dict(max_wall_time=0), "max_wall_time"),
+                                      (dict(executor="pool"), "executor")])
+def test_bad_arguments_name_the_field(tmp_path, kw, field):
+    args = dict(n=1, store=tmp_path / "x", progress=False)
+    args.update(kw)
+    with pytest.raises((ValueError, TypeError), match=field):
+        sweep(Flat(), **args)
+
+
+def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path):
+    # an IPOPT option of the wrong kind makes every solve fail cleanly; a Python
+    # error in the worker (bad settings reaching it) is recorded, not raised
+    params = dict(terrain="Flat()", seed=0, nodes=list(TINY), guess="no-such-guess", settings={}, ipopt_options={})
+    i, g, err = _solve_run(params, 0)
+    assert g is None and "guess" in err
+
+
+def test_worker_crash_is_recorded(tmp_path, monkeypatch):
+    """A run that kills its worker process is recorded as Worker_Crashed; others finish."""
+    monkeypatch.setenv("AMBER_OPT_TEST_CRASH_RUN", "1")
+    r = sweep(Flat(), n=3, seed=0, store=tmp_path / "c", workers=2, **FAST)
+    st = {rec["index"]: rec["status"] for rec in r.records}
+    assert st[1] == "Worker_Crashed" and "died" in r.records[1]["error"]
+    assert st[0] != "Worker_Crashed" and st[2] != "Worker_Crashed"
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+        r = sweep(Flat(), n=2, seed=7, store=tmp_path / "dask", executor=client.get_executor(), **FAST)
+    local = sweep(Flat(), n=2, seed=7, store=tmp_path / "local", workers=1, **FAST)
+    assert [_key(a) for a in r.records] == [_key(b) for b in local.records]
+
+
+def test_histogram_writes_png(tmp_path):
+    pytest.importorskip("matplotlib")
+    from amber_opt import plots
+    r = sweep(Flat(), n=3, seed=0, store=tmp_path / "h", workers=2, **FAST)
+    out = tmp_path / "hist.png"
+    fig = plots.cot_histogram({"flat": r}, out=out)
+    assert out.exists() and out.stat().st_size > 1000
+    assert fig.axes and "converged" in fig.axes[0].get_title()

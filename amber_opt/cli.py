@@ -46,46 +46,288 @@ def _parse_kv(items, flag):
     return out
 
 
-def _solve(args) -> int:
+def _out_path(text: str, flag: str = "--out", suffixes=None):
+    """An output path whose directory exists and is writable."""
+    import os
     from pathlib import Path
+    out = Path(text)
+    if suffixes and out.suffix.lower() not in suffixes:
+        raise ValueError(f"{flag}: expected a file ending in {' or '.join(suffixes)}, got {text!r}")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.exists():
+        raise ValueError(f"{flag}: directory {str(parent)!r} does not exist")
+    import tempfile
+    try:  # the real test (permissions, read-only or virtual file systems)
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".amber-opt-probe-"):
+            pass
+    except OSError as e:
+        raise ValueError(f"{flag}: cannot write in {str(parent)!r} ({e.strerror or e})") from None
+    if out.exists() and (out.is_dir() or not os.access(out, os.W_OK)):
+        raise ValueError(f"{flag}: cannot write {text!r}")
+    return out
+
+
+def _load_gait(text: str):
+    from pathlib import Path
+    from .solve import GaitResult
+    path = Path(text)
+    if not path.exists():
+        raise ValueError(f"gait: no such file {text!r}")
+    if path.is_dir():
+        raise ValueError(f"gait: {text!r} is a directory, expected a gait file (.npz)")
+    try:
+        return GaitResult.load(path)
+    except ValueError as e:
+        raise ValueError(f"gait: {e}") from None
+    except Exception as e:
+        raise ValueError(f"gait: {text!r} is not a gait file ({type(e).__name__}: {e})") from None
+
+
+PLOT_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def _solve(args) -> int:
     from .solve import solve_gait
     terrain = parse_terrain(args.terrain)
     nodes = _parse_nodes(args.nodes)
-    out = Path(args.out)
-    if not out.parent.exists():
-        raise ValueError(f"--out: directory {str(out.parent)!r} does not exist")
+    out = _out_path(args.out)
+    plot = _out_path(args.plot, "--plot", PLOT_SUFFIXES) if args.plot else None
+    last = [0.0]
+
+    def progress(it, obj, inf_pr, inf_du):
+        import time
+        now = time.time()
+        if args.verbose or now - last[0] > 2.0:
+            last[0] = now
+            sys.stderr.write(f"\r  iteration {it:5d}  objective {obj:10.4g}  infeasibility {inf_pr:9.2e}   ")
+            sys.stderr.flush()
     gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=_parse_kv(args.ipopt, "--ipopt"),
-                      **_parse_kv(args.set, "--set"))
+                      progress=None if args.quiet else progress, **_parse_kv(args.set, "--set"))
+    if not args.quiet:
+        sys.stderr.write("\n")
     path = gait.save(out)
     print(gait.summary())
     print(f"wrote {path}{'' if gait.success else '  (not converged)'}")
+    if plot is not None:
+        from .plots import overview
+        overview(gait, out=plot)
+        print(f"wrote {plot}")
     return 0 if gait.success else 1
 
 
+def _executor(args):
+    if not getattr(args, "scheduler", None):
+        return None
+    try:
+        import distributed
+    except ImportError:
+        raise ValueError("--scheduler: needs Dask (pip install 'amber_opt[dask]')") from None
+    try:
+        client = distributed.Client(args.scheduler, timeout=10)
+    except Exception as e:
+        raise ValueError(f"--scheduler: cannot reach {args.scheduler!r} ({type(e).__name__}: {e})") from None
+    return client.get_executor()
+
+
+def _sweep(args) -> int:
+    from .sweep import sweep
+    terrain = parse_terrain(args.terrain)
+    nodes = _parse_nodes(args.nodes)
+    r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
+              workers=args.workers, max_wall_time=args.max_wall_time, progress=not args.quiet,
+              ipopt_options=_parse_kv(args.ipopt, "--ipopt"), **_parse_kv(args.set, "--set"))
+    print(r.summary())
+    print(f"runs in {args.store} ({r.solved_now} solved now, {r.n - r.solved_now} already stored)")
+    return 0
+
+
+def _table2(args) -> int:
+    from .study import PAPER, format_table2, table2
+    nodes = _parse_nodes(args.nodes)
+    terrains = args.terrains or list(PAPER)
+    for t in terrains:
+        parse_terrain(t)
+    plot = _out_path(args.plot, "--plot", PLOT_SUFFIXES) if args.plot else None
+    res = table2(seeds=args.seeds, store=args.store, terrains=terrains, nodes=nodes, workers=args.workers,
+                 executor=_executor(args), progress=not args.quiet, **_parse_kv(args.set, "--set"))
+    print(format_table2(res))
+    if plot is not None:
+        from .plots import cot_histogram
+        cot_histogram(res["sweeps"], out=plot, paper_best={k: v[0] for k, v in PAPER.items()})
+        print(f"wrote {plot}")
+    return 0
+
+
+def _sweep_dirs(path):
+    """One sweep store, or every store directly under a directory (a table2 store)."""
+    if (path / "sweep.json").exists():
+        return [path]
+    subs = sorted(p for p in path.iterdir() if (p / "sweep.json").exists())
+    if not subs:
+        raise ValueError(f"path: {str(path)!r} holds no sweep (no sweep.json in it or its subdirectories)")
+    return subs
+
+
+def _plot(args) -> int:
+    from pathlib import Path
+    from . import plots
+    path = Path(args.path)
+    out = _out_path(args.out, "--out", PLOT_SUFFIXES)
+    if not path.exists():
+        raise ValueError(f"path: no such file or directory {args.path!r}")
+    if path.is_dir() or args.kind == "histogram":
+        if not path.is_dir():
+            raise ValueError(f"--kind: histogram needs a sweep directory, got the file {args.path!r}")
+        if args.kind not in (None, "histogram"):
+            raise ValueError(f"--kind: a sweep directory is drawn as histogram, got {args.kind!r}")
+        from .study import PAPER
+        from .sweep import load_sweep
+        stores = _sweep_dirs(path)
+        sweeps = {}
+        for st in stores:
+            r = load_sweep(st)
+            label = next((k for k in PAPER if parse_terrain(k) == r.terrain), repr(r.terrain))
+            sweeps[label] = r
+        plots.cot_histogram(sweeps, out=out, paper_best={k: v[0] for k, v in PAPER.items()})
+    else:
+        gait = _load_gait(args.path)
+        kind = args.kind or "overview"
+        plots.plot_gait(gait, kind, out=out)
+    print(f"wrote {out}")
+    return 0
+
+
+def _animate(args) -> int:
+    from .plots import animate
+    gait = _load_gait(args.gait)
+    out = _out_path(args.out, "--out", (".gif",))
+    if args.steps < 1:
+        raise ValueError(f"--steps: expected an integer >= 1, got {args.steps}")
+    if args.fps < 1:
+        raise ValueError(f"--fps: expected an integer >= 1, got {args.fps}")
+    animate(gait, out, steps=args.steps, fps=args.fps)
+    print(f"wrote {out}")
+    return 0
+
+
+def _export(args) -> int:
+    from .export import export
+    gait = _load_gait(args.gait)
+    out = _out_path(args.out, "--out", (".csv", ".json"))
+    if not args.rate > 0:
+        raise ValueError(f"--rate: expected a sampling rate in Hz > 0, got {args.rate}")
+    export(gait, out, rate=args.rate)
+    print(f"wrote {out} ({args.rate:g} Hz, one step of {gait.step_time:.3f} s)")
+    return 0
+
+
+def _check(args) -> int:
+    from .verify import verify
+    gait = _load_gait(args.gait)
+    print(f"{args.gait}: {gait!r}")
+    rep = verify(gait)
+    print(rep)
+    return 0 if rep.ok else 1
+
+
+def _common(p, nodes_default="21,21,21,5"):
+    p.add_argument("--terrain", default="flat",
+                   help="flat | ramp:ALPHA (rad) | stairs:H[,W[,PROFILE]] (m; PROFILE smooth|literal)")
+    p.add_argument("--nodes", default=nodes_default, help="odd node counts per domain (default %(default)s)")
+    p.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE", help="IPOPT options")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="NLP settings (see amber_opt.nlp.Settings)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="amber-opt", description="Hybrid trajectory optimisation of AMBER 3 walking gaits.")
-    sub = p.add_subparsers(dest="cmd", parser_class=_Parser)
-    s = sub.add_parser("summary", help="print the robot model summary",
+    RD = argparse.RawDescriptionHelpFormatter
+    p = _Parser(prog="amber-opt", formatter_class=RD,
+                description="Hybrid trajectory optimisation of AMBER 3 walking gaits (Chao & Hur).\n"
+                            "start with: amber-opt solve --terrain flat --plot flat.png")
+    sub = p.add_subparsers(dest="cmd", parser_class=_Parser, metavar="COMMAND")
+    s = sub.add_parser("summary", help="print the robot model summary", formatter_class=RD,
                        description="Print the AMBER 3 model: mass, dofs, contact frames, standing hip height.\n"
-                                   "example: amber-opt summary --mass 33.4",
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+                                   "example: amber-opt summary --mass 33.4")
     s.add_argument("--mass", type=float, default=33.4, help="total mass in kg (default 33.4, the paper's)")
     s.add_argument("--file-mass", action="store_true", help="keep the parameter file's masses (28.181 kg)")
     s.set_defaults(func=_summary)
-    v = sub.add_parser("solve", help="solve one periodic step from a seeded random guess",
+
+    v = sub.add_parser("solve", help="solve one periodic step from a seeded random guess", formatter_class=RD,
                        description="Solve one periodic walking step and write the gait (.npz).\n"
                                    "exit 0: converged, 1: solver failure (file still written), 2: bad input\n"
-                                   "examples:\n  amber-opt solve --terrain flat --seed 0 --out flat.npz\n"
-                                   "  amber-opt solve --terrain ramp:0.1 --nodes 21,21,21,5 --set d_min=0.8 "
-                                   "--ipopt max_iter=2000",
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    v.add_argument("--terrain", default="flat", help="flat | ramp:ALPHA (rad) | stairs:H[,W[,PROFILE]] (m; PROFILE smooth|literal)")
+                                   "examples:\n  amber-opt solve --terrain flat --plot flat.png\n"
+                                   "  amber-opt solve --terrain ramp:0.1 --seed 3 --out ramp.npz --ipopt max_iter=2000\n"
+                                   "  amber-opt solve --terrain stairs:0.08,0.5 --plot stairs.png")
+    _common(v)
     v.add_argument("--seed", type=int, default=0, help="seed of the random initial guess")
-    v.add_argument("--nodes", default="21,21,21,5", help="odd node counts per domain")
     v.add_argument("--out", default="gait.npz", help="output gait file (.npz)")
-    v.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE", help="IPOPT options")
-    v.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="NLP settings (see amber_opt.nlp.Settings)")
+    v.add_argument("--plot", default=None, metavar="FILE", help="also draw the gait (.png/.svg/.pdf)")
+    v.add_argument("--quiet", action="store_true", help="no progress line")
+    v.add_argument("--verbose", action="store_true", help="a progress line every iteration")
     v.set_defaults(func=_solve)
+
+    w = sub.add_parser("sweep", help="multi-start study: one terrain from many seeded guesses", formatter_class=RD,
+                       description="Solve a terrain from N seeded random guesses (resumable: rerun to continue).\n"
+                                   "examples:\n  amber-opt sweep --terrain flat --n 200 --store runs/flat\n"
+                                   "  amber-opt sweep --terrain ramp:-0.1 --n 50 --store runs/r01 --workers 2\n"
+                                   "  amber-opt sweep --terrain flat --n 200 --store runs/flat --scheduler tcp://host:8786")
+    _common(w)
+    w.add_argument("--n", type=int, default=200, help="number of runs (default 200, the paper's)")
+    w.add_argument("--seed", type=int, default=0, help="base seed (run i: SeedSequence([seed, i]))")
+    w.add_argument("--store", required=True, help="directory of the run files")
+    w.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
+    w.add_argument("--max-wall-time", type=float, default=300.0, help="per-run limit in s (default 300)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(func=_sweep)
+
+    t = sub.add_parser("table2", help="the paper's Table II beside ours", formatter_class=RD,
+                       description="Solve (or resume) the paper's seven terrains and print Table II beside ours.\n"
+                                   "examples:\n  amber-opt table2 --seeds 10 --store runs/table2 --plot fig6.png\n"
+                                   "  amber-opt table2 --seeds 200 --store runs/table2   # the paper's study")
+    t.add_argument("--seeds", type=int, default=10, help="runs per terrain (default 10; the paper: 200)")
+    t.add_argument("--store", default="runs/table2", help="directory of the sweeps (default %(default)s)")
+    t.add_argument("--terrains", nargs="*", default=None, help="a subset, e.g. flat ramp:-0.1 stairs:0.08,0.5")
+    t.add_argument("--nodes", default="21,21,21,5")
+    t.add_argument("--workers", type=int, default=None)
+    t.add_argument("--scheduler", default=None, metavar="ADDRESS")
+    t.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    t.add_argument("--plot", default=None, metavar="FILE", help="also draw the Fig. 6 histograms")
+    t.add_argument("--quiet", action="store_true")
+    t.set_defaults(func=_table2)
+
+    pl = sub.add_parser("plot", help="draw a gait or a sweep", formatter_class=RD,
+                        description="Draw a gait file or a sweep directory.\n"
+                                    "kinds: overview (default), joints, phase (Fig. 5), tiles (Fig. 4), forces;\n"
+                                    "       histogram (Fig. 6) for a sweep directory or a table2 store\n"
+                                    "examples:\n  amber-opt plot gait.npz --out tiles.png --kind tiles\n"
+                                    "  amber-opt plot runs/table2 --out fig6.png --kind histogram")
+    pl.add_argument("path", help="gait file (.npz) or sweep directory")
+    pl.add_argument("--out", required=True, help="image file (.png/.svg/.pdf)")
+    pl.add_argument("--kind", default=None, choices=["overview", "joints", "phase", "tiles", "forces", "histogram"])
+    pl.set_defaults(func=_plot)
+
+    an = sub.add_parser("animate", help="a GIF of several steps", formatter_class=RD,
+                        description="Animate a gait over several steps (relabelled, advancing).\n"
+                                    "example: amber-opt animate gait.npz --out walk.gif --steps 4")
+    an.add_argument("gait", help="gait file (.npz)")
+    an.add_argument("--out", required=True, help="GIF file")
+    an.add_argument("--steps", type=int, default=4)
+    an.add_argument("--fps", type=int, default=25)
+    an.set_defaults(func=_animate)
+
+    ex = sub.add_parser("export", help="resampled trajectories for a controller", formatter_class=RD,
+                        description="Resample a gait (cubic Hermite of q with v) and write CSV or JSON.\n"
+                                    "example: amber-opt export gait.npz --out gait.csv --rate 1000")
+    ex.add_argument("gait", help="gait file (.npz)")
+    ex.add_argument("--out", required=True, help=".csv or .json")
+    ex.add_argument("--rate", type=float, default=1000.0, help="samples per second (default 1000)")
+    ex.set_defaults(func=_export)
+
+    ck = sub.add_parser("check", help="verify a gait (dynamics, penetration, cone, periodicity, COT)",
+                        formatter_class=RD, description="Run verify() on a gait; exit 0 if every check passes, 1 if not.\n"
+                                                        "example: amber-opt check gait.npz")
+    ck.add_argument("gait", help="gait file (.npz)")
+    ck.set_defaults(func=_check)
     return p
 
 
@@ -100,6 +342,9 @@ def main(argv=None) -> int:
     except (ValueError, TypeError, FileNotFoundError) as e:
         sys.stderr.write(f"amber-opt: error: {e}\n")
         return 2
+    except KeyboardInterrupt as e:
+        sys.stderr.write(f"amber-opt: interrupted{': ' + str(e) if str(e) else ''}\n")
+        return 130
 
 
 if __name__ == "__main__":

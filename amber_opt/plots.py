@@ -1,7 +1,13 @@
 """Figures (matplotlib, Agg backend): each function returns its Figure and,
 given ``out``, writes it (PNG, SVG, PDF by the suffix).
 
-* :func:`cot_histogram`: the paper's Fig. 6, COT of converged runs per terrain.
+* :func:`cot_histogram`: the paper's Fig. 6, COT of converged runs per terrain;
+* :func:`overview`: walking tiles, joint angles and normal forces in one figure;
+* :func:`joints`: joint angles, torso pitch and torques against time, domains shaded;
+* :func:`phase`: q against v per joint (Fig. 5);
+* :func:`tiles`: walking tiles, stick figures on the terrain (Fig. 4);
+* :func:`forces`: contact forces in the surface frame and friction-cone margin;
+* :func:`animate`: a GIF of several steps.
 """
 from __future__ import annotations
 
@@ -100,3 +106,271 @@ def cot_histogram(results, out=None, bins: int = 20, cot_range=(0.0, 1.0), ncols
         ax.set_visible(False)
     fig.tight_layout()
     return _save(fig, out)
+
+
+# ------------------------------------------------------------------ gaits
+DOMAIN_COLORS = ("#e8eef7", "#f7efe2", "#e9f4e6", "#f5e4ec", "#eeeeee")
+
+
+def _robot(gait):
+    from .model import load_amber3
+    return load_amber3(gait.total_mass)
+
+
+def _domain_bands(ax, gait, labels=True):
+    """Shade each domain's time span and mark its boundaries."""
+    starts = np.r_[0, np.cumsum(gait.nodes)]
+    for n in range(len(gait.nodes)):
+        t0, t1 = gait.t[starts[n]], gait.t[starts[n + 1] - 1]
+        ax.axvspan(t0, t1, color=DOMAIN_COLORS[n % len(DOMAIN_COLORS)], zorder=0, lw=0)
+        ax.axvline(t1, color="0.6", lw=0.6, ls=":", zorder=1)
+        if labels:
+            ax.text((t0 + t1) / 2, 1.0, f"D{n + 1}", transform=ax.get_xaxis_transform(), ha="center", va="bottom",
+                    fontsize=7, color="0.35")
+
+
+def _title(gait):
+    return (f"{gait.terrain!r}: COT {gait.cot:.3f}, {gait.speed:.2f} m/s, step {gait.step_time:.2f} s"
+            f"{'' if gait.success else '  [NOT CONVERGED: ' + gait.status + ']'}")
+
+
+def joints(gait, out=None):
+    """Joint angles, torso pitch and torques against time, domains shaded."""
+    plt = _plt()
+    from .export import column_names
+    r = _robot(gait)
+    qn, _, _, _ = column_names(r, gait)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax = axes[0]
+    _domain_bands(ax, gait)
+    for i in range(2, len(qn)):
+        ax.plot(gait.t, gait.q[:, i], lw=1.4, label=qn[i], ls="-" if i < 6 or i == 2 else "--")
+    ax.set_ylabel("angle (rad)")
+    ax.legend(ncol=4, fontsize=7, loc="lower left")
+    ax.set_title(_title(gait), fontsize=9, pad=14)
+    ax = axes[1]
+    _domain_bands(ax, gait, labels=False)
+    for k, i in enumerate(r.actuated):
+        ax.plot(gait.t, gait.u[:, k], lw=1.2, label=qn[i], ls="-" if k < 3 else "--")
+    lim = float(np.max(r.torque_limit))
+    ax.axhline(lim, color="r", lw=0.6, ls=":"); ax.axhline(-lim, color="r", lw=0.6, ls=":")
+    ax.set_ylabel("torque (N m)")
+    ax.set_xlabel("time (s)")
+    ax.legend(ncol=3, fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def phase(gait, out=None):
+    """Phase portraits, q against v per actuated joint (the paper's Fig. 5)."""
+    plt = _plt()
+    from .export import column_names
+    r = _robot(gait)
+    qn, _, _, _ = column_names(r, gait)
+    act = list(r.actuated)
+    fig, axes = plt.subplots(2, 3, figsize=(9, 5.5))
+    starts = np.r_[0, np.cumsum(gait.nodes)]
+    for ax, i in zip(axes.ravel(), act):
+        for n in range(len(gait.nodes)):
+            sl = slice(starts[n], starts[n + 1])
+            ax.plot(gait.q[sl, i], gait.v[sl, i], ".-", ms=3, lw=1, label=f"D{n + 1}")
+        # the relabelled other leg continues the same joint's orbit on the next step
+        ax.set_xlabel(f"{qn[i]} (rad)"); ax.set_ylabel(f"d{qn[i]} (rad/s)")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(_title(gait), fontsize=9)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def forces(gait, out=None):
+    """Contact forces (surface frame) and friction-cone margin mu F_n - |F_t|."""
+    plt = _plt()
+    r = _robot(gait)
+    t_, n_ = gait.terrain.frame()
+    Fn = gait.contact_forces @ n_
+    Ft = gait.contact_forces @ t_
+    mu = gait.settings.get("mu", 0.6)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for ax in axes:
+        _domain_bands(ax, gait, labels=ax is axes[0])
+    for c, name in enumerate(r.contact_frames):
+        axes[0].plot(gait.t, Fn[:, c], lw=1.3, label=name)
+        axes[1].plot(gait.t, Ft[:, c], lw=1.3, label=name)
+        margin = np.where(Fn[:, c] > 1e-6, mu * Fn[:, c] - np.abs(Ft[:, c]), np.nan)
+        axes[2].plot(gait.t, margin, lw=1.3, label=name)
+    axes[0].axhline(r.weight, color="0.4", lw=0.6, ls="--")
+    axes[0].text(gait.t[0], r.weight, " m g", fontsize=7, va="bottom")
+    axes[0].set_ylabel("normal (N)"); axes[1].set_ylabel("tangential (N)")
+    axes[2].set_ylabel(f"cone margin (N)\nmu F_n - |F_t|, mu={mu:g}")
+    axes[2].axhline(0, color="r", lw=0.6)
+    axes[2].set_xlabel("time (s)")
+    axes[0].legend(ncol=4, fontsize=7)
+    axes[0].set_title(_title(gait), fontsize=9, pad=14)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def skeleton(robot, q):
+    """Polylines (list of (k, 2) arrays, world x z) of torso, legs and feet."""
+    import pinocchio as pin
+    m = robot.model
+    d = m.createData()
+    pin.forwardKinematics(m, d, np.asarray(q, float))
+    pin.updateFramePlacements(m, d)
+    P = [d.oMi[j].translation[[0, 2]] for j in range(m.njoints)]
+    base = 3  # the pitch joint: the hip
+    lines = []
+    R = d.oMi[base].rotation
+    top = d.oMi[base].translation + R @ np.array([0.0, 0.0, 0.5])
+    lines.append(np.array([P[base], top[[0, 2]]]))
+    for j in range(base + 1, m.njoints):
+        if m.parents[j] >= base:
+            lines.append(np.array([P[m.parents[j]], P[j]]))
+    pts = {robot.contact_frames[i]: d.oMf[fid].translation[[0, 2]] for i, fid in enumerate(robot.contact_frame_ids)}
+    by_body = {}
+    for i, b in enumerate(robot.contact_body):
+        by_body.setdefault(b, []).append(pts[robot.contact_frames[i]])
+    for b, ps in by_body.items():
+        lines.append(np.array([P[b]] + ps + [P[b]]))
+    return lines
+
+
+def _terrain_line(ax, terrain, x0, x1):
+    x = np.linspace(x0, x1, 800)
+    real = terrain.literal() if hasattr(terrain, "literal") and not terrain.planar else terrain
+    z = real.height(x)
+    ax.fill_between(x, z, z.min() - 0.15, color="#d9d2c5", zorder=0)
+    ax.plot(x, z, color="#6b5d4a", lw=1.2, zorder=1)
+
+
+def _steps(gait, robot, steps):
+    """(q rows, step index) over several steps: relabelled, advanced by the step."""
+    dx = gait.q[-1, 0] - gait.q[0, 0]
+    dz = gait.q[-1, 1] - gait.q[0, 1]
+    out = []
+    for s in range(steps):
+        Q = gait.q.copy()
+        if s % 2 == 1:
+            Q = np.array([robot.relabel.q(q) for q in Q])
+        Q[:, 0] += s * dx
+        Q[:, 1] += s * dz
+        out.append(Q)
+    return out
+
+
+def tiles(gait, out=None, frames: int = 10, steps: int = 1):
+    """Walking tiles: stick figures at evenly spaced instants on the terrain (Fig. 4)."""
+    plt = _plt()
+    r = _robot(gait)
+    Qs = _steps(gait, r, steps)
+    fig, ax = plt.subplots(figsize=(min(14, 4 + 4 * steps), 3.8))
+    cmap = plt.get_cmap("viridis")
+    allx = []
+    for s, Q in enumerate(Qs):
+        t = gait.t + s * gait.t[-1]
+        pick = np.unique(np.searchsorted(gait.t, np.linspace(0, gait.t[-1], frames), side="left").clip(0, len(t) - 1))
+        for k, i in enumerate(pick):
+            col = cmap((s * len(pick) + k) / max(1, steps * len(pick) - 1))
+            for li, line in enumerate(skeleton(r, Q[i])):
+                ax.plot(line[:, 0], line[:, 1], color=col, lw=1.6 if li == 0 else 1.2, alpha=0.85)
+                allx.append(line[:, 0])
+    allx = np.concatenate(allx)
+    _terrain_line(ax, gait.terrain, allx.min() - 0.2, allx.max() + 0.2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
+    ax.set_title(_title(gait) + f"  ({frames} instants per step, colour = time)", fontsize=9)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def animate(gait, out, steps: int = 4, fps: int = 30):
+    """A GIF of several steps (relabelled, advancing), headless (Pillow writer)."""
+    plt = _plt()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    if not (isinstance(steps, int) and steps >= 1):
+        raise ValueError(f"steps: expected an integer >= 1, got {steps!r}")
+    r = _robot(gait)
+    Qs = _steps(gait, r, steps)
+    T = float(gait.t[-1])
+    times = np.arange(0, steps * T, 1.0 / fps)
+    from .export import resample
+    S = resample(gait, rate=fps)
+    # whole-step samples, repeated with relabelling and the advance
+    frames_q = []
+    dx, dz = gait.q[-1, 0] - gait.q[0, 0], gait.q[-1, 1] - gait.q[0, 1]
+    for s in range(steps):
+        for q in S["q"]:
+            qq = r.relabel.q(q) if s % 2 else q.copy()
+            qq[0] += s * dx; qq[1] += s * dz
+            frames_q.append(qq)
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    xs = np.concatenate([Q[:, 0] for Q in Qs])
+    _terrain_line(ax, gait.terrain, xs.min() - 0.8, xs.max() + 0.8)
+    ax.set_xlim(xs.min() - 0.8, xs.max() + 0.8)
+    zs = np.concatenate([Q[:, 1] for Q in Qs])
+    ax.set_ylim(min(-0.2, gait.terrain.height(np.array([xs.min(), xs.max()])).min() - 0.1), zs.max() + 0.7)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
+    lines = [ax.plot([], [], color="#1f4e79" if i == 0 else "#2a7ab0", lw=2.2)[0] for i in range(len(skeleton(r, frames_q[0])))]
+    txt = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=8, va="top")
+    ax.set_title(_title(gait), fontsize=9)
+
+    def draw(k):
+        for ln, seg in zip(lines, skeleton(r, frames_q[k])):
+            ln.set_data(seg[:, 0], seg[:, 1])
+        txt.set_text(f"t = {k / fps:.2f} s, step {k // len(S['q']) + 1}/{steps}")
+        return lines + [txt]
+    anim = FuncAnimation(fig, draw, frames=len(frames_q), blit=True)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(out, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return out
+
+
+def overview(gait, out=None, frames: int = 9):
+    """One figure to look at first: walking tiles, joint angles, normal forces."""
+    plt = _plt()
+    from .export import column_names
+    r = _robot(gait)
+    qn, _, _, _ = column_names(r, gait)
+    fig = plt.figure(figsize=(9, 8.2))
+    gs = fig.add_gridspec(3, 1, height_ratios=[1.25, 1, 0.8])
+    ax = fig.add_subplot(gs[0])
+    cmap = plt.get_cmap("viridis")
+    pick = np.unique(np.searchsorted(gait.t, np.linspace(0, gait.t[-1], frames)).clip(0, len(gait.t) - 1))
+    xs = []
+    for k, i in enumerate(pick):
+        for li, line in enumerate(skeleton(r, gait.q[i])):
+            ax.plot(line[:, 0], line[:, 1], color=cmap(k / max(1, len(pick) - 1)), lw=1.6 if li == 0 else 1.2)
+            xs.append(line[:, 0])
+    xs = np.concatenate(xs)
+    _terrain_line(ax, gait.terrain, xs.min() - 0.15, xs.max() + 0.15)
+    ax.set_aspect("equal"); ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
+    ax.set_title(_title(gait) + f"\nwalking tiles, {len(pick)} instants (colour = time)", fontsize=9)
+    ax = fig.add_subplot(gs[1])
+    _domain_bands(ax, gait)
+    for i in range(2, len(qn)):
+        ax.plot(gait.t, gait.q[:, i], lw=1.4, label=qn[i], ls="-" if i < 6 else "--")
+    ax.set_ylabel("angle (rad)"); ax.legend(ncol=4, fontsize=7, loc="lower left")
+    ax2 = fig.add_subplot(gs[2], sharex=ax)
+    _domain_bands(ax2, gait, labels=False)
+    n_ = gait.terrain.frame()[1]
+    Fn = gait.contact_forces @ n_
+    for c, name in enumerate(r.contact_frames):
+        ax2.plot(gait.t, Fn[:, c], lw=1.3, label=name)
+    ax2.axhline(r.weight, color="0.4", lw=0.6, ls="--")
+    ax2.set_ylabel("normal force (N)"); ax2.set_xlabel("time (s)"); ax2.legend(ncol=4, fontsize=7)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+KINDS = {"overview": overview, "joints": joints, "phase": phase, "tiles": tiles, "forces": forces}
+
+
+def plot_gait(gait, kind: str = "joints", out=None, **kw):
+    """Dispatch by kind: overview | joints | phase | tiles | forces."""
+    if kind not in KINDS:
+        raise ValueError(f"kind: expected one of {', '.join(KINDS)} (or histogram for a sweep), got {kind!r}")
+    return KINDS[kind](gait, out=out, **kw)

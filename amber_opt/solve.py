@@ -137,6 +137,16 @@ class GaitResult:
         ]
         return "\n".join(l for l in lines if l)
 
+    def plot(self, kind: str = "joints", out=None, **kw):
+        """A figure of this gait (``amber_opt.plots``): joints | phase | tiles | forces."""
+        from .plots import plot_gait
+        return plot_gait(self, kind, out=out, **kw)
+
+    def export(self, out, rate: float = 1000.0):
+        """Resampled trajectories for a controller (``amber_opt.export``), .csv or .json."""
+        from .export import export
+        return export(self, out, rate=rate)
+
     def __repr__(self):
         return (f"GaitResult(success={self.success}, status={self.status!r}, cot={self.cot:.4g}, "
                 f"speed={self.speed:.3g}, step_time={self.step_time:.3g}, terrain={self.terrain!r})")

@@ -54,6 +54,11 @@ class Terrain:
 
     planar: bool = True
 
+    def height_range(self, x0: float, x1: float):
+        """(lowest, highest) surface height over x in [x0, x1] (m)."""
+        h = self.height(np.linspace(x0, x1, 401))
+        return float(h.min()), float(h.max())
+
     def frame(self):
         """(t, n): the contact frame's tangent and normal, world (x, z)."""
         c, s = math.cos(self.angle), math.sin(self.angle)
@@ -83,6 +88,9 @@ class Flat(Terrain):
 
     def distance(self, px, pz):
         return np.asarray(pz, float) * 1.0
+
+    def height_range(self, x0, x1):
+        return 0.0, 0.0
 
     def distance_grad(self, px, pz):
         px = np.asarray(px, float)
@@ -129,6 +137,10 @@ class Ramp(Terrain):
 
     def distance(self, px, pz):
         return np.asarray(pz, float) - np.asarray(px, float) * math.tan(self.alpha)
+
+    def height_range(self, x0, x1):
+        a, b = x0 * math.tan(self.alpha), x1 * math.tan(self.alpha)
+        return min(a, b), max(a, b)
 
     def distance_grad(self, px, pz):
         px = np.asarray(px, float)

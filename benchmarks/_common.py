@@ -28,3 +28,16 @@ def header() -> str:
 def single_thread_env():
     for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(k, "1")
+
+
+def parse_kv(items) -> dict:
+    """KEY=VALUE strings to a dict (values as Python literals where they parse)."""
+    import ast
+    out = {}
+    for it in items or []:
+        k, _, v = it.partition("=")
+        try:
+            out[k] = ast.literal_eval(v)
+        except Exception:
+            out[k] = v
+    return out

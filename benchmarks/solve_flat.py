@@ -10,7 +10,6 @@ finished). The paper's best flat COT is 0.096 (Table II).
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import sys
 import time
@@ -18,20 +17,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import header, single_thread_env  # noqa: E402
+from _common import header, parse_kv, single_thread_env  # noqa: E402
 
 PAPER_COT = 0.096
-
-
-def _parse_kv(items):
-    out = {}
-    for it in items or []:
-        k, _, v = it.partition("=")
-        try:
-            out[k] = ast.literal_eval(v)
-        except Exception:
-            out[k] = v
-    return out
 
 
 def run_one(seed, nodes, guess, settings, ipopt, stages=None, scaling=True, terrain="flat"):
@@ -69,14 +57,14 @@ def main(argv=None):
     a = p.parse_args(argv)
     print(header())
     nodes = tuple(int(k) for k in a.nodes.split(","))
-    settings, ipopt = _parse_kv(a.set), _parse_kv(a.ipopt)
+    settings, ipopt = parse_kv(a.set), parse_kv(a.ipopt)
     print(f"settings: {settings}  ipopt: {ipopt}  guess: {a.guess}  nodes: {nodes}  stages: {a.stage}")
     out = Path(__file__).resolve().parent / "results" / f"solve_flat_{a.tag}.jsonl"
     rows = []
     t0 = time.time()
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     with ProcessPoolExecutor(a.workers) as ex:
-        stages = [_parse_kv(st) for st in a.stage] or None
+        stages = [parse_kv(st) for st in a.stage] or None
         sc = False if a.scaling == "none" else a.scaling
         futs = {ex.submit(run_one, s, nodes, a.guess, settings, ipopt, stages, sc, a.terrain): s for s in seeds}
         for f in as_completed(futs):

@@ -5,8 +5,9 @@ import sys
 import pytest
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "amber_opt.cli", *args], capture_output=True, text=True, timeout=300)
+def run(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "amber_opt.cli", *args], capture_output=True, text=True,
+                          timeout=timeout)
 
 
 def test_summary():
@@ -14,11 +15,11 @@ def test_summary():
     assert r.returncode == 0 and "33.400 kg" in r.stdout and "0.8636 m" in r.stdout
 
 
-def test_solve_writes_gait(tmp_path):
-    out = tmp_path / "g.npz"
-    r = run("solve", "--terrain", "flat", "--seed", "1", "--nodes", "9,9,9,3", "--out", str(out))
+def test_solve_writes_gait_and_plot(tmp_path):
+    out, png = tmp_path / "g.npz", tmp_path / "g.png"
+    r = run("solve", "--terrain", "flat", "--seed", "1", "--nodes", "9,9,9,3", "--out", str(out), "--plot", str(png))
     assert r.returncode == 0, r.stdout + r.stderr
-    assert out.exists() and "COT" in r.stdout
+    assert out.exists() and "COT" in r.stdout and png.stat().st_size > 5000
 
 
 def test_solve_failure_exit_1(tmp_path):
@@ -27,16 +28,86 @@ def test_solve_failure_exit_1(tmp_path):
     assert r.returncode == 1 and out.exists() and "not converged" in r.stdout
 
 
+@pytest.mark.parametrize("kind", ["overview", "joints", "phase", "tiles", "forces"])
+def test_plot_kinds(gait_file, tmp_path, kind):
+    out = tmp_path / f"{kind}.png"
+    r = run("plot", str(gait_file), "--out", str(out), "--kind", kind)
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 5000
+
+
+def test_animate_export_check(gait_file, tmp_path):
+    gif = tmp_path / "walk.gif"
+    r = run("animate", str(gait_file), "--out", str(gif), "--steps", "2", "--fps", "8")
+    assert r.returncode == 0, r.stderr
+    assert gif.read_bytes()[:3] == b"GIF"
+    for name in ("g.csv", "g.json"):
+        r = run("export", str(gait_file), "--out", str(tmp_path / name), "--rate", "200")
+        assert r.returncode == 0, r.stderr
+        assert (tmp_path / name).stat().st_size > 1000
+    r = run("check", str(gait_file))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "dynamics residual" in r.stdout and "all checks passed" in r.stdout
+
+
+def test_sweep_and_histogram(tmp_path):
+    store = tmp_path / "runs"
+    r = run("sweep", "--terrain", "flat", "--n", "2", "--store", str(store), "--nodes", "5,5,5,3",
+            "--ipopt", "max_iter=40", "--workers", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "sweep of Flat()" in r.stdout and len(list(store.glob("run_*.npz"))) == 2
+    r = run("sweep", "--terrain", "flat", "--n", "2", "--store", str(store), "--nodes", "5,5,5,3",
+            "--ipopt", "max_iter=40", "--quiet")
+    assert r.returncode == 0 and "0 solved now" in r.stdout
+    png = tmp_path / "h.png"
+    r = run("plot", str(store), "--out", str(png), "--kind", "histogram")
+    assert r.returncode == 0, r.stderr
+    assert png.stat().st_size > 5000
+
+
+def test_table2_small(tmp_path):
+    store = tmp_path / "t2"
+    r = run("table2", "--seeds", "1", "--terrains", "flat", "ramp:0.1", "--nodes", "5,5,5,3", "--store", str(store),
+            "--quiet", "--set", "d_min=0.5", "--plot", str(tmp_path / "fig6.png"))
+    assert r.returncode == 0, r.stderr
+    assert "flat" in r.stdout and "ramp:0.1" in r.stdout and "paper" in r.stdout
+    assert (tmp_path / "fig6.png").exists()
+
+
 @pytest.mark.parametrize("args, word", [
     (["solve", "--terrain", "moon"], "--terrain"),
     (["solve", "--terrain", "ramp:abc"], "--terrain"),
+    (["solve", "--terrain", "stairs:0.1,x"], "--terrain"),
     (["solve", "--nodes", "4,5,5,3"], "nodes"),
     (["solve", "--nodes", "a,b"], "--nodes"),
     (["solve", "--out", "/no/such/dir/g.npz"], "--out"),
+    (["solve", "--out", "/proc/g.npz"], "--out"),
+    (["solve", "--plot", "g.bmp"], "--plot"),
     (["solve", "--set", "mu=-1"], "mu"),
+    (["sweep", "--terrain", "flat", "--n", "0", "--store", "/tmp/amber_opt_bad_sweep"], "n"),
+    (["plot", "/no/such/gait.npz", "--out", "x.png"], "path"),
+    (["plot", "README.md", "--out", "x.png"], "gait"),
+    (["animate", "/no/such/gait.npz", "--out", "x.gif"], "gait"),
+    (["export", "/no/such/gait.npz", "--out", "x.csv"], "gait"),
+    (["check", "/no/such/gait.npz"], "gait"),
+    (["table2", "--terrains", "moon"], "--terrain"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_exit_2(args, word):
     r = run(*args)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "Traceback" not in r.stderr and r.stderr.startswith("amber-opt: error:") and word in r.stderr
+
+
+def test_bad_output_of_file_commands(gait_file, tmp_path):
+    for args in (["export", str(gait_file), "--out", str(tmp_path / "g.txt")],
+                 ["animate", str(gait_file), "--out", str(tmp_path / "w.mp4")],
+                 ["plot", str(gait_file), "--out", "/no/such/dir/x.png"]):
+        r = run(*args)
+        assert r.returncode == 2 and "--out" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_help_on_every_subcommand():
+    for cmd in ("solve", "sweep", "table2", "plot", "animate", "export", "check", "summary"):
+        r = run(cmd, "--help")
+        assert r.returncode == 0 and "example" in r.stdout, cmd

@@ -10,13 +10,6 @@ SMALL = (9, 9, 9, 3)     # a converged gait: seed 1 converges here in ~240 itera
 FAST = dict(max_wall_time=120.0)
 
 
-@pytest.fixture(scope="session")
-def gait():
-    g = solve_gait(Flat(), seed=1, nodes=SMALL, ipopt_options=FAST)
-    assert g.success, g.summary()
-    return g
-
-
 def test_contract_fields(gait):
     M = sum(SMALL)
     assert gait.q.shape == (M, 9) and gait.v.shape == (M, 9) and gait.a.shape == (M, 9)

@@ -247,8 +247,8 @@ class GaitNLP:
         qlo[0], qhi[0] = s.base_x; qlo[1], qhi[1] = s.base_z; qlo[2], qhi[2] = s.pitch_range
         # base_z is above the ground: widen it by the terrain's height range over
         # x in [-0.5, 1.5] m, a step's reach (nothing changes on flat ground)
-        hx = self.terrain.height(np.linspace(-0.5, 1.5, 401))
-        qlo[1] += min(0.0, float(hx.min())); qhi[1] += max(0.0, float(hx.max()))
+        h_lo, h_hi = self.terrain.height_range(-0.5, 1.5)
+        qlo[1] += min(0.0, h_lo); qhi[1] += max(0.0, h_hi)
         lb[idx(L.sl_q)] = qlo; ub[idx(L.sl_q)] = qhi
         vmax = r.velocity_limit.copy()
         if s.joint_speed is not None:

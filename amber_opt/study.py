@@ -1,0 +1,122 @@
+"""The paper's study: Table II (seven terrains) from seeded multi-start sweeps.
+
+:func:`table2` runs (or resumes) one :func:`amber_opt.sweep` per terrain and
+returns the comparison with the paper's Table II and its trends;
+:func:`format_table2` prints it. Used by ``amber-opt table2`` and
+``benchmarks/table2.py``.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+# Table II of the paper: COT, step time (s), dt per domain (s) where given
+PAPER = {
+    "flat": (0.096, 1.35, [0.030, 0.030, 0.014, 1e-5]),
+    "ramp:-0.1": (0.121, 1.48, None),
+    "ramp:-0.2": (0.214, 1.59, None),
+    "ramp:0.1": (0.170, 1.39, None),
+    "ramp:0.2": (0.266, 1.58, None),
+    "stairs:-0.1,0.5": (0.356, 1.20, [0.030, 0.030, 0.006, 1e-5]),
+    "stairs:0.08,0.5": (0.357, 1.16, [0.030, 0.030, 0.004, 1e-5]),
+}
+
+
+def slug(name: str) -> str:
+    return name.replace(":", "_").replace(",", "_")
+
+
+def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 21, 5), workers=None,
+           executor=None, progress: bool = True, verify_runs: bool = True, log=print, **settings) -> dict:
+    """Solve (or resume) each terrain from ``seeds`` guesses; rows and trends.
+
+    Each terrain's sweep is stored in ``store/<terrain>`` (base seed 0).
+    """
+    from .solve import GaitResult
+    from .sweep import sweep
+    from .terrain import parse_terrain
+    from .verify import verify
+    terrains = list(PAPER) if terrains is None else list(terrains)
+    rows, sweeps = [], {}
+    for name in terrains:
+        terrain = parse_terrain(name)
+        t0 = time.time()
+        r = sweep(terrain, n=seeds, seed=0, store=Path(store) / slug(name), nodes=nodes, workers=workers,
+                  executor=executor, progress=progress, **settings)
+        sweeps[name] = r
+        ok = r.converged
+        ver = None
+        if verify_runs:
+            ver = sum(bool(verify(GaitResult.load(r.store / f"run_{rec['index']:06d}.npz")).ok) for rec in ok)
+        best = min(ok, key=lambda x: x["cot"]) if ok else None
+        paper = PAPER.get(name, (None, None, None))
+        row = dict(terrain=name, repr=repr(terrain), runs=r.n, converged=len(ok), verified=ver,
+                   counts=r.counts(), wall=time.time() - t0,
+                   cot_min=None if best is None else best["cot"],
+                   cot_median=None if not ok else float(np.median(r.cots)),
+                   step_time=None if best is None else float(sum(best["durations"])),
+                   speed=None if best is None else best["speed"],
+                   step_length=None if best is None else best["step_length"],
+                   dt=None if best is None else best["dt"],
+                   durations=None if best is None else best["durations"],
+                   best_index=None if best is None else best["index"],
+                   best_seed=None if best is None else best["seed"],
+                   median_solve_time=None if not ok else float(np.median([x["solve_time"] for x in ok])),
+                   paper_cot=paper[0], paper_step_time=paper[1], paper_dt=paper[2])
+        rows.append(row)
+        if log:
+            log(f"{name}: {len(ok)}/{r.n} converged, {ver} verified, {row['wall']:.0f} s")
+    return dict(seeds=seeds, nodes=list(nodes), settings=settings, rows=rows, trends=trends(rows), sweeps=sweeps)
+
+
+def trends(rows) -> list:
+    """The paper's trends (Sec. V-B), checked on our best COTs."""
+    best = {row["terrain"]: row["cot_min"] for row in rows if row["cot_min"] is not None}
+    d4 = {row["terrain"]: row["durations"][3] for row in rows if row["durations"]}
+    out = []
+
+    def trend(text, names, test):
+        if all(n in best for n in names):
+            out.append(dict(trend=text, holds=bool(test()), values={n: best[n] for n in names}))
+    trend("COT grows with |alpha| on descent", ["flat", "ramp:-0.1", "ramp:-0.2"],
+          lambda: best["flat"] < best["ramp:-0.1"] < best["ramp:-0.2"])
+    trend("COT grows with |alpha| on ascent", ["flat", "ramp:0.1", "ramp:0.2"],
+          lambda: best["flat"] < best["ramp:0.1"] < best["ramp:0.2"])
+    trend("ascent costs more than descent, |alpha| = 0.1", ["ramp:0.1", "ramp:-0.1"],
+          lambda: best["ramp:0.1"] > best["ramp:-0.1"])
+    trend("ascent costs more than descent, |alpha| = 0.2", ["ramp:0.2", "ramp:-0.2"],
+          lambda: best["ramp:0.2"] > best["ramp:-0.2"])
+    stairs = [n for n in best if n.startswith("stairs")]
+    others = [n for n in best if not n.startswith("stairs")]
+    if stairs and others:
+        out.append(dict(trend="stairs cost the most",
+                        holds=bool(min(best[s] for s in stairs) > max(best[o] for o in others)),
+                        values=dict(best)))
+    if all(n in d4 for n in ("flat", "ramp:0.2", "ramp:-0.2")):
+        out.append(dict(trend="D4 lengthens on the steepest ramps",
+                        holds=bool(min(d4["ramp:0.2"], d4["ramp:-0.2"]) > 10 * max(d4["flat"], 1e-5)),
+                        values={n: d4[n] for n in ("flat", "ramp:0.2", "ramp:-0.2")}))
+    return out
+
+
+def format_table2(res: dict) -> str:
+    lines = ["terrain          | COT best (median) | paper | step time ours / paper (s) | speed (m/s) | "
+             "dt per domain of the best (s)     | converged | verified"]
+    for row in res["rows"]:
+        pc = "-" if row["paper_cot"] is None else f"{row['paper_cot']:.3f}"
+        pt = "-" if row["paper_step_time"] is None else f"{row['paper_step_time']:.2f}"
+        if row["cot_min"] is None:
+            lines.append(f"{row['terrain']:<16} | none converged    | {pc} | - / {pt} | - | - | 0/{row['runs']} | 0")
+            continue
+        dt = ", ".join(f"{d:.3g}" for d in row["dt"])
+        lines.append(f"{row['terrain']:<16} | {row['cot_min']:.3f} ({row['cot_median']:.3f})     | {pc} | "
+                     f"{row['step_time']:.2f} / {pt}                | {row['speed']:.3f}       | "
+                     f"[{dt}] | {row['converged']}/{row['runs']} | {row['verified']}")
+    lines.append("")
+    lines.append("the paper's trends on our best gaits:")
+    for t in res["trends"]:
+        vals = ", ".join(f"{k} {v:.4g}" for k, v in t["values"].items())
+        lines.append(f"  {'holds' if t['holds'] else 'FAILS'}  {t['trend']}: {vals}")
+    return "\n".join(lines)

@@ -23,8 +23,10 @@ __all__ += ["sweep", "SweepResult", "load_sweep"]
 
 
 def __getattr__(name):
-    """Submodules with heavy imports (matplotlib) load on first use: ``amber_opt.plots``."""
-    if name in ("plots",):
-        import importlib
+    """Submodules with heavy imports load on first use: ``amber_opt.plots``, ``amber_opt.simulate``."""
+    import importlib
+    if name in ("plots", "sim", "export", "study"):
         return importlib.import_module(f".{name}", __name__)
+    if name in ("simulate", "SimulationResult", "check_agreement"):  # MuJoCo loads on first use
+        return getattr(importlib.import_module(".sim", __name__), name)
     raise AttributeError(f"module 'amber_opt' has no attribute {name!r}")

@@ -286,17 +286,11 @@ def tiles(gait, out=None, frames: int = 10, steps: int = 1):
 
 def animate(gait, out, steps: int = 4, fps: int = 30):
     """A GIF of several steps (relabelled, advancing), headless (Pillow writer)."""
-    plt = _plt()
-    from matplotlib.animation import FuncAnimation, PillowWriter
-    if not (isinstance(steps, int) and steps >= 1):
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps: expected an integer >= 1, got {steps!r}")
     r = _robot(gait)
-    Qs = _steps(gait, r, steps)
-    T = float(gait.t[-1])
-    times = np.arange(0, steps * T, 1.0 / fps)
     from .export import resample
     S = resample(gait, rate=fps)
-    # whole-step samples, repeated with relabelling and the advance
     frames_q = []
     dx, dz = gait.q[-1, 0] - gait.q[0, 0], gait.q[-1, 1] - gait.q[0, 1]
     for s in range(steps):
@@ -304,66 +298,39 @@ def animate(gait, out, steps: int = 4, fps: int = 30):
             qq = r.relabel.q(q) if s % 2 else q.copy()
             qq[0] += s * dx; qq[1] += s * dz
             frames_q.append(qq)
+    return animate_states(r, np.array(frames_q), gait.terrain, out, fps=fps, title=_title(gait),
+                          label=lambda k: f"t = {k / fps:.2f} s, step {k // len(S['q']) + 1}/{steps}")
+
+
+def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label=None):
+    """A GIF of configurations ``Q`` (one per frame) on ``terrain``."""
+    plt = _plt()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    Q = np.asarray(Q, float)
     fig, ax = plt.subplots(figsize=(8, 3.6))
-    xs = np.concatenate([Q[:, 0] for Q in Qs])
-    _terrain_line(ax, gait.terrain, xs.min() - 0.8, xs.max() + 0.8)
+    xs, zs = Q[:, 0], Q[:, 1]
+    _terrain_line(ax, terrain, xs.min() - 0.8, xs.max() + 0.8)
     ax.set_xlim(xs.min() - 0.8, xs.max() + 0.8)
-    zs = np.concatenate([Q[:, 1] for Q in Qs])
-    ax.set_ylim(min(-0.2, gait.terrain.height(np.array([xs.min(), xs.max()])).min() - 0.1), zs.max() + 0.7)
+    ground = terrain.height(np.array([xs.min() - 0.8, xs.max() + 0.8]))
+    ax.set_ylim(min(-0.2, float(ground.min()) - 0.1), zs.max() + 0.7)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
-    lines = [ax.plot([], [], color="#1f4e79" if i == 0 else "#2a7ab0", lw=2.2)[0] for i in range(len(skeleton(r, frames_q[0])))]
+    n_lines = len(skeleton(robot, Q[0]))
+    lines = [ax.plot([], [], color="#1f4e79" if i == 0 else "#2a7ab0", lw=2.2)[0] for i in range(n_lines)]
     txt = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=8, va="top")
-    ax.set_title(_title(gait), fontsize=9)
+    ax.set_title(title, fontsize=9)
 
     def draw(k):
-        for ln, seg in zip(lines, skeleton(r, frames_q[k])):
+        for ln, seg in zip(lines, skeleton(robot, Q[k])):
             ln.set_data(seg[:, 0], seg[:, 1])
-        txt.set_text(f"t = {k / fps:.2f} s, step {k // len(S['q']) + 1}/{steps}")
+        txt.set_text(label(k) if label else f"t = {k / fps:.2f} s")
         return lines + [txt]
-    anim = FuncAnimation(fig, draw, frames=len(frames_q), blit=True)
+    anim = FuncAnimation(fig, draw, frames=len(Q), blit=True)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     anim.save(out, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return out
-
-
-def overview(gait, out=None, frames: int = 9):
-    """One figure to look at first: walking tiles, joint angles, normal forces."""
-    plt = _plt()
-    from .export import column_names
-    r = _robot(gait)
-    qn, _, _, _ = column_names(r, gait)
-    fig = plt.figure(figsize=(9, 8.2))
-    gs = fig.add_gridspec(3, 1, height_ratios=[1.25, 1, 0.8])
-    ax = fig.add_subplot(gs[0])
-    cmap = plt.get_cmap("viridis")
-    pick = np.unique(np.searchsorted(gait.t, np.linspace(0, gait.t[-1], frames)).clip(0, len(gait.t) - 1))
-    xs = []
-    for k, i in enumerate(pick):
-        for li, line in enumerate(skeleton(r, gait.q[i])):
-            ax.plot(line[:, 0], line[:, 1], color=cmap(k / max(1, len(pick) - 1)), lw=1.6 if li == 0 else 1.2)
-            xs.append(line[:, 0])
-    xs = np.concatenate(xs)
-    _terrain_line(ax, gait.terrain, xs.min() - 0.15, xs.max() + 0.15)
-    ax.set_aspect("equal"); ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
-    ax.set_title(_title(gait) + f"\nwalking tiles, {len(pick)} instants (colour = time)", fontsize=9)
-    ax = fig.add_subplot(gs[1])
-    _domain_bands(ax, gait)
-    for i in range(2, len(qn)):
-        ax.plot(gait.t, gait.q[:, i], lw=1.4, label=qn[i], ls="-" if i < 6 else "--")
-    ax.set_ylabel("angle (rad)"); ax.legend(ncol=4, fontsize=7, loc="lower left")
-    ax2 = fig.add_subplot(gs[2], sharex=ax)
-    _domain_bands(ax2, gait, labels=False)
-    n_ = gait.terrain.frame()[1]
-    Fn = gait.contact_forces @ n_
-    for c, name in enumerate(r.contact_frames):
-        ax2.plot(gait.t, Fn[:, c], lw=1.3, label=name)
-    ax2.axhline(r.weight, color="0.4", lw=0.6, ls="--")
-    ax2.set_ylabel("normal force (N)"); ax2.set_xlabel("time (s)"); ax2.legend(ncol=4, fontsize=7)
-    fig.tight_layout()
-    return _save(fig, out)
 
 
 KINDS = {"overview": overview, "joints": joints, "phase": phase, "tiles": tiles, "forces": forces}

@@ -73,7 +73,8 @@ def test_jacobian_fd_paper_size_sampled():
 
 def test_jacobian_fd_literal_and_ramp():
     for nlp in (GaitNLP(Flat(), nodes=SMALL, transcription="literal"), GaitNLP(Ramp(0.2), nodes=SMALL),
-                GaitNLP(Flat(), nodes=SMALL, power="abs"), GaitNLP(Flat(), nodes=SMALL, transcription="endpoint")):
+                GaitNLP(Flat(), nodes=SMALL, power="abs"), GaitNLP(Flat(), nodes=SMALL, transcription="endpoint"),
+                GaitNLP(Flat(), nodes=SMALL, midpoint_samples=5)):
         check_jacobian(nlp, nlp.random_guess(5, "uniform"))
 
 

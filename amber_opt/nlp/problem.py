@@ -133,7 +133,8 @@ class GaitNLP:
             self.blocks.append(B.ContactAcceleration(L, masks, self.t, self.nvec))
         mid = None
         if self.settings.midpoint_clearance:
-            mid = B.MidpointDistance(L, masks, self.terrain)
+            k = self.settings.midpoint_samples
+            mid = B.MidpointDistance(L, masks, self.terrain, fractions=tuple((i + 1) / (k + 1) for i in range(k)))
             self.blocks.append(mid)
         if not self.terrain.planar and self.settings.sole_points > 0:
             k = self.settings.sole_points

@@ -52,8 +52,11 @@ class Settings:
         ``s >= u_i v_i`` and ``s >= -u_i v_i`` (both rows share one gradient
         where u = v = 0, so LICQ fails there).
     midpoint_clearance : bool, default True
-        Impose Eq. 16 (``Phi >= 0``) also halfway between adjacent nodes, on
-        the cubic Hermite of q with v, for points inactive at both nodes.
+        Impose Eq. 16 (``Phi >= 0``) also between adjacent nodes, on the cubic
+        Hermite of q with v, for points inactive at both nodes.
+    midpoint_samples : int, default 3
+        Fractions ``k / (samples + 1)`` of each node interval where that
+        clearance is imposed.
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
@@ -108,6 +111,7 @@ class Settings:
     anchor: str = "l_toe"
     power: str = "split"
     midpoint_clearance: bool = True
+    midpoint_samples: int = 3
     band_position: float = 1e-4
     band_velocity: float = 1e-3
     sole_points: int = 3
@@ -144,6 +148,9 @@ class Settings:
                 raise ValueError(f"pitch_range: expected (lo, hi) in rad or None, got {self.pitch_range!r}") from None
             if not lo < hi:
                 raise ValueError(f"pitch_range: expected lo < hi, got {self.pitch_range!r}")
+        if isinstance(self.midpoint_samples, bool) or not isinstance(self.midpoint_samples, int) \
+                or self.midpoint_samples < 1:
+            raise ValueError(f"midpoint_samples: expected an integer >= 1, got {self.midpoint_samples!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
         if self.d_min >= self.travel_max:

@@ -1,0 +1,51 @@
+"""MuJoCo simulation: model agreement, events, falls, bad input."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+import amber_opt  # noqa: E402
+from amber_opt.sim import ModelMismatch, PDController, check_agreement, simulate  # noqa: E402
+
+
+def test_models_agree_at_the_nodes(gait):
+    out = check_agreement(gait)
+    assert out["max_rel"] < 1e-6 and len(out["per_node"]) == len(gait.t)
+
+
+def test_a_wrong_model_is_caught(gait):
+    wrong = dataclasses.replace(gait, u=-gait.u)
+    with pytest.raises(ModelMismatch, match="node"):
+        check_agreement(wrong)
+
+
+def test_simulate_events_follow_the_sequence(gait):
+    s = amber_opt.simulate(gait, steps=2, controller=PDController())
+    assert isinstance(s, amber_opt.SimulationResult) and s.steps_completed >= 1
+    assert s.agreement["max_rel"] < 1e-6 and s.real_time_factor > 0
+    ev = [(p, k) for t, p, k in s.events if t > 0.05]  # after the initial settling
+    first = {e: i for i, e in reversed(list(enumerate(ev)))}
+    # Fig. 2: left heel lifts, right heel strikes, then the right toe strikes
+    assert first[("l_heel", "liftoff")] < first[("r_heel", "touchdown")] < first[("r_toe", "touchdown")]
+    assert set(s.tracking_error) == {"l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle"}
+    assert s.q.shape[1] == 9 and len(s.t) == len(s.q) == len(s.u)
+
+
+def test_zero_torques_fall(gait):
+    limp = dataclasses.replace(gait, u=np.zeros_like(gait.u))
+    s = simulate(limp, steps=3, controller=PDController(kp=0.0, kd=0.0), check=False)
+    assert s.fell and s.reason and s.steps_completed < 3
+
+
+def test_bad_input(gait):
+    with pytest.raises(ValueError, match="steps"):
+        simulate(gait, steps=0)
+    other = dataclasses.replace(gait, q=gait.q[:, :7])
+    with pytest.raises(ValueError, match="gait"):
+        simulate(other, steps=1)
+    with pytest.raises(ValueError, match="disturbance"):
+        simulate(gait, steps=1, disturbance=dict(wind=3))
+    with pytest.raises(ValueError, match="timestepp"):
+        simulate(gait, steps=1, timestepp=0.001)

@@ -333,6 +333,43 @@ def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label
     return out
 
 
+def overview(gait, out=None, frames: int = 9):
+    """One figure to look at first: walking tiles, joint angles, normal forces."""
+    plt = _plt()
+    from .export import column_names
+    r = _robot(gait)
+    qn, _, _, _ = column_names(r, gait)
+    fig = plt.figure(figsize=(9, 8.2))
+    gs = fig.add_gridspec(3, 1, height_ratios=[1.25, 1, 0.8])
+    ax = fig.add_subplot(gs[0])
+    cmap = plt.get_cmap("viridis")
+    pick = np.unique(np.searchsorted(gait.t, np.linspace(0, gait.t[-1], frames)).clip(0, len(gait.t) - 1))
+    xs = []
+    for k, i in enumerate(pick):
+        for li, line in enumerate(skeleton(r, gait.q[i])):
+            ax.plot(line[:, 0], line[:, 1], color=cmap(k / max(1, len(pick) - 1)), lw=1.6 if li == 0 else 1.2)
+            xs.append(line[:, 0])
+    xs = np.concatenate(xs)
+    _terrain_line(ax, gait.terrain, xs.min() - 0.15, xs.max() + 0.15)
+    ax.set_aspect("equal"); ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
+    ax.set_title(_title(gait) + f"\nwalking tiles, {len(pick)} instants (colour = time)", fontsize=9)
+    ax = fig.add_subplot(gs[1])
+    _domain_bands(ax, gait)
+    for i in range(2, len(qn)):
+        ax.plot(gait.t, gait.q[:, i], lw=1.4, label=qn[i], ls="-" if i < 6 else "--")
+    ax.set_ylabel("angle (rad)"); ax.legend(ncol=4, fontsize=7, loc="lower left")
+    ax2 = fig.add_subplot(gs[2], sharex=ax)
+    _domain_bands(ax2, gait, labels=False)
+    n_ = gait.terrain.frame()[1]
+    Fn = gait.contact_forces @ n_
+    for c, name in enumerate(r.contact_frames):
+        ax2.plot(gait.t, Fn[:, c], lw=1.3, label=name)
+    ax2.axhline(r.weight, color="0.4", lw=0.6, ls="--")
+    ax2.set_ylabel("normal force (N)"); ax2.set_xlabel("time (s)"); ax2.legend(ncol=4, fontsize=7)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
 KINDS = {"overview": overview, "joints": joints, "phase": phase, "tiles": tiles, "forces": forces}
 
 

@@ -287,8 +287,11 @@ class OutputController:
 
     Phase: the step index and the time in the step come from the hip's x
     relative to the step's start (so a slow or fast robot stays on the
-    reference's path instead of on its clock); the reference velocity is
-    scaled by the actual over the reference hip speed (clipped to [0.5, 2]).
+    reference's path instead of on its clock). ``speed_scaling`` also scales
+    the reference velocity by the actual over the reference hip speed
+    (clipped to [0.5, 2]); measured on the best flat gait of the Table II
+    runs, that feeds speed back (the robot sped up to 1.8 m/s and fell after
+    5 steps), so it is off by default (10 of 10 steps).
     Loaded points: those touching the ground in the simulation that are
     active in the reference's domain or the next (``pin_actual``; else the
     reference domain's active points), less any
@@ -299,14 +302,18 @@ class OutputController:
     (exact), ``J_c a + Jdot_c v = 0`` for the loaded points (those active in
     the reference's domain, exact), the output accelerations (weighted), and
     ``u`` close to the feedforward (weight ``w_ff``); u is saturated at the
-    torque limit.
+    torque limit. Defaults measured on the best flat, Ramp(-0.1) and
+    Ramp(-0.2) gaits of the Table II runs (20 steps each): w_ff 0.1 walks all
+    three; 0.03 and 1e-3 walk flat only (the computed forces ask more
+    friction than the slope gives), 0.3 falls on the ramps after 5-9 steps.
     """
 
     kp: float = 150.0
     kd: float = 25.0
     w_pitch: float = 10.0
-    w_ff: float = 1e-3
+    w_ff: float = 0.1
     pin_actual: bool = False
+    speed_scaling: bool = False
 
     def __call__(self, t, q, v, ctx):
         import pinocchio as pin
@@ -322,7 +329,7 @@ class OutputController:
         qr, vr, ar, ur, dom = ref.at(step, tau)
         # speed along the path
         kv = 1.0
-        if abs(vr[0]) > 1e-3:
+        if self.speed_scaling and abs(vr[0]) > 1e-3:
             kv = float(np.clip(v[0] / vr[0], 0.5, 2.0))
         vr = vr * kv
         ar = ar * kv * kv

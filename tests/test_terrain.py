@@ -146,3 +146,24 @@ def test_parse_terrain_errors_name_the_field(text, field):
 def test_stairs_bad_input(kw, field):
     with pytest.raises(ValueError, match=field):
         Stairs(**kw)
+
+
+@pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 2), (Stairs(0.08), 0)], ids=repr)
+def test_solved_gait_verifies_on_terrain(terrain, seed):
+    """Seeds measured to converge at (9, 9, 9, 3); dynamics, no penetration of the sloped surface or
+    the real steps (soles included), COT recomputed."""
+    from amber_opt import solve_gait, verify
+    g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0))
+    assert g.success, g.summary()
+    rep = verify(g)
+    assert rep.ok, str(rep)
+    names = [c.name for c in rep.checks]
+    assert "penetration" in names and "COT recomputed (rel)" in names
+    assert ("riser clearance" in names) == isinstance(terrain, Stairs)
+    # the periodic map advanced the base by the terrain's rise over the step
+    dz = g.q[-1, 1] - g.q[0, 1]
+    dx = g.q[-1, 0] - g.q[0, 0]
+    assert dz == pytest.approx(terrain.step_slope * dx + terrain.step_height, abs=1e-6)
+    if isinstance(terrain, Stairs):
+        assert dx == pytest.approx(terrain.w, abs=1e-6)
+        assert [st["status"] for st in g.stats["stages"]][-1] == "Solve_Succeeded"

@@ -57,7 +57,7 @@ def _as_sweeps(results) -> dict:
     return out
 
 
-def cot_histogram(results, out=None, bins: int = 20, cot_range=(0.0, 1.0), ncols: int | None = None,
+def cot_histogram(results, out=None, bins: int = 25, cot_range=None, ncols: int | None = None,
                   paper_best: dict | None = None):
     """Fig. 6: one panel per terrain, COT bins of the converged runs.
 
@@ -66,9 +66,12 @@ def cot_histogram(results, out=None, bins: int = 20, cot_range=(0.0, 1.0), ncols
     results : SweepResult, dict of label -> SweepResult, list, or store paths
     out : path, optional
         File to write (.png, .svg, .pdf).
-    bins : int, default 20
+    bins : int, default 25
         Bins over ``cot_range``; converged runs above the range are counted in
         the last bin and stated in the panel.
+    cot_range : (lo, hi), optional
+        Default: from 0 to 1.1 times the largest COT (or paper value) over all
+        panels, the same for every panel so that shapes compare.
     paper_best : dict of label -> float, optional
         The paper's best COT per panel, drawn as a dashed line.
     """
@@ -78,6 +81,10 @@ def cot_histogram(results, out=None, bins: int = 20, cot_range=(0.0, 1.0), ncols
     ncols = ncols or min(k, 4 if k > 4 else k)
     nrows = math.ceil(k / ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 2.9 * nrows), squeeze=False)
+    if cot_range is None:
+        tops = [float(r.cots.max()) for r in sweeps.values() if len(r.cots)]
+        tops += [float(v) for k, v in (paper_best or {}).items() if k in sweeps]
+        cot_range = (0.0, 1.1 * max(tops + [0.1]))
     edges = np.linspace(cot_range[0], cot_range[1], bins + 1)
     for ax, (label, r) in zip(axes.ravel(), sweeps.items()):
         c = r.cots
@@ -97,11 +104,11 @@ def cot_histogram(results, out=None, bins: int = 20, cot_range=(0.0, 1.0), ncols
             st = {s: v for s, v in r.counts().items() if s != "Solve_Succeeded"}
             lines.append(f"{failed} not converged:")
             lines += [f"  {v} {s}" for s, v in sorted(st.items(), key=lambda kv: -kv[1])[:3]]
-        ax.text(0.97, 0.95, "\n".join(lines), transform=ax.transAxes, ha="right", va="top", fontsize=7,
+        ax.text(0.97, 0.62, "\n".join(lines), transform=ax.transAxes, ha="right", va="top", fontsize=7,
                 bbox=dict(boxstyle="round", fc="white", ec="0.8"))
         if paper_best and label in paper_best:
             ax.axvline(paper_best[label], color="k", ls="--", lw=1)
-            ax.text(paper_best[label], ax.get_ylim()[1] * 0.5, " paper best", rotation=90, fontsize=7, va="center")
+            ax.text(paper_best[label], ax.get_ylim()[1] * 0.97, " paper\n best", fontsize=7, va="top", ha="left")
     for ax in axes.ravel()[k:]:
         ax.set_visible(False)
     fig.tight_layout()
@@ -309,8 +316,11 @@ def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label
     Q = np.asarray(Q, float)
     fig, ax = plt.subplots(figsize=(8, 3.6))
     xs, zs = Q[:, 0], Q[:, 1]
+    follow = xs.max() - xs.min() > 4.0  # a long walk: the view follows the hip
     _terrain_line(ax, terrain, xs.min() - 0.8, xs.max() + 0.8)
     ax.set_xlim(xs.min() - 0.8, xs.max() + 0.8)
+    if follow:
+        zs = Q[:, 1] - terrain.height(xs)
     ground = terrain.height(np.array([xs.min() - 0.8, xs.max() + 0.8]))
     ax.set_ylim(min(-0.2, float(ground.min()) - 0.1), zs.max() + 0.7)
     ax.set_aspect("equal")
@@ -324,8 +334,13 @@ def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label
         for ln, seg in zip(lines, skeleton(robot, Q[k])):
             ln.set_data(seg[:, 0], seg[:, 1])
         txt.set_text(label(k) if label else f"t = {k / fps:.2f} s")
+        if follow:
+            x = Q[k, 0]
+            g = float(terrain.height(np.array([x]))[0])
+            ax.set_xlim(x - 1.6, x + 1.6)
+            ax.set_ylim(g - 0.3, g + 1.5)
         return lines + [txt]
-    anim = FuncAnimation(fig, draw, frames=len(Q), blit=True)
+    anim = FuncAnimation(fig, draw, frames=len(Q), blit=not follow)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     anim.save(out, writer=PillowWriter(fps=fps))

@@ -129,3 +129,26 @@ def test_histogram_writes_png(tmp_path):
     fig = plots.cot_histogram({"flat": r}, out=out)
     assert out.exists() and out.stat().st_size > 1000
     assert fig.axes and "converged" in fig.axes[0].get_title()
+
+
+def test_interrupted_runs_are_not_stored(tmp_path, monkeypatch):
+    """A run that comes back Interrupted (Ctrl-C reached its worker) is not a result: it is not
+    written, the sweep says how to resume, and the next call solves it."""
+    import sys
+    S = sys.modules["amber_opt.sweep"]  # the module (the package attribute is the function)
+    real = S._solve_run
+
+    def fake(params, i):
+        if i == 1:
+            j, g, err = real(params, i)
+            g.status = "Interrupted"
+            return j, g, err
+        return real(params, i)
+    monkeypatch.setattr(S, "_solve_run", fake)
+    store = tmp_path / "int"
+    with pytest.raises(KeyboardInterrupt, match="resume"):
+        sweep(Flat(), n=3, seed=0, store=store, executor=ThreadPoolExecutor(1), **FAST)
+    assert sorted(p.name for p in store.glob("run_*.npz")) == ["run_000000.npz", "run_000002.npz"]
+    monkeypatch.setattr(S, "_solve_run", real)
+    r = sweep(Flat(), n=3, seed=0, store=store, executor=ThreadPoolExecutor(1), **FAST)
+    assert r.solved_now == 1 and r.n == 3

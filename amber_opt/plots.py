@@ -218,8 +218,9 @@ def forces(gait, out=None):
     return _save(fig, out)
 
 
-def skeleton(robot, q):
-    """Polylines (list of (k, 2) arrays, world x z) of torso, legs and feet."""
+def skeleton(robot, q, sides: bool = False):
+    """Polylines (list of (k, 2) arrays, world x z) of torso, legs and feet; with
+    ``sides``, also each line's side ("torso", "left", "right", from the joint names)."""
     import pinocchio as pin
     m = robot.model
     d = m.createData()
@@ -227,20 +228,24 @@ def skeleton(robot, q):
     pin.updateFramePlacements(m, d)
     P = [d.oMi[j].translation[[0, 2]] for j in range(m.njoints)]
     base = 3  # the pitch joint: the hip
-    lines = []
+    lines, side = [], []
+
+    def side_of(j):
+        n = m.names[j]
+        return "left" if n.startswith("l_") else "right" if n.startswith("r_") else "torso"
     R = d.oMi[base].rotation
     top = d.oMi[base].translation + R @ np.array([0.0, 0.0, 0.5])
-    lines.append(np.array([P[base], top[[0, 2]]]))
+    lines.append(np.array([P[base], top[[0, 2]]])); side.append("torso")
     for j in range(base + 1, m.njoints):
         if m.parents[j] >= base:
-            lines.append(np.array([P[m.parents[j]], P[j]]))
+            lines.append(np.array([P[m.parents[j]], P[j]])); side.append(side_of(j))
     pts = {robot.contact_frames[i]: d.oMf[fid].translation[[0, 2]] for i, fid in enumerate(robot.contact_frame_ids)}
     by_body = {}
     for i, b in enumerate(robot.contact_body):
         by_body.setdefault(b, []).append(pts[robot.contact_frames[i]])
     for b, ps in by_body.items():
-        lines.append(np.array([P[b]] + ps + [P[b]]))
-    return lines
+        lines.append(np.array([P[b]] + ps + [P[b]])); side.append(side_of(b))
+    return (lines, side) if sides else lines
 
 
 def _terrain_line(ax, terrain, x0, x1):
@@ -279,14 +284,15 @@ def tiles(gait, out=None, frames: int = 10, steps: int = 1):
         pick = np.unique(np.searchsorted(gait.t, np.linspace(0, gait.t[-1], frames), side="left").clip(0, len(t) - 1))
         for k, i in enumerate(pick):
             col = cmap((s * len(pick) + k) / max(1, steps * len(pick) - 1))
-            for li, line in enumerate(skeleton(r, Q[i])):
-                ax.plot(line[:, 0], line[:, 1], color=col, lw=1.6 if li == 0 else 1.2, alpha=0.85)
+            for line, sd in zip(*skeleton(r, Q[i], sides=True)):
+                ax.plot(line[:, 0], line[:, 1], color=col, lw=1.6 if sd == "torso" else 1.2, alpha=0.85,
+                        ls="--" if sd == "right" else "-")
                 allx.append(line[:, 0])
     allx = np.concatenate(allx)
     _terrain_line(ax, gait.terrain, allx.min() - 0.2, allx.max() + 0.2)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
-    ax.set_title(_title(gait) + f"  ({frames} instants per step, colour = time)", fontsize=9)
+    ax.set_title(_title(gait) + f"  ({frames} instants per step, colour = time, right leg dashed)", fontsize=9)
     fig.tight_layout()
     return _save(fig, out)
 
@@ -325,8 +331,8 @@ def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label
     ax.set_ylim(min(-0.2, float(ground.min()) - 0.1), zs.max() + 0.7)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
-    n_lines = len(skeleton(robot, Q[0]))
-    lines = [ax.plot([], [], color="#1f4e79" if i == 0 else "#2a7ab0", lw=2.2)[0] for i in range(n_lines)]
+    colours = {"torso": "#333333", "left": "#1f4e79", "right": "#d0702c"}
+    lines = [ax.plot([], [], color=colours[sd], lw=2.2)[0] for sd in skeleton(robot, Q[0], sides=True)[1]]
     txt = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=8, va="top")
     ax.set_title(title, fontsize=9)
 
@@ -361,13 +367,14 @@ def overview(gait, out=None, frames: int = 9):
     pick = np.unique(np.searchsorted(gait.t, np.linspace(0, gait.t[-1], frames)).clip(0, len(gait.t) - 1))
     xs = []
     for k, i in enumerate(pick):
-        for li, line in enumerate(skeleton(r, gait.q[i])):
-            ax.plot(line[:, 0], line[:, 1], color=cmap(k / max(1, len(pick) - 1)), lw=1.6 if li == 0 else 1.2)
+        for line, sd in zip(*skeleton(r, gait.q[i], sides=True)):
+            ax.plot(line[:, 0], line[:, 1], color=cmap(k / max(1, len(pick) - 1)), lw=1.6 if sd == "torso" else 1.2,
+                    ls="--" if sd == "right" else "-")
             xs.append(line[:, 0])
     xs = np.concatenate(xs)
     _terrain_line(ax, gait.terrain, xs.min() - 0.15, xs.max() + 0.15)
     ax.set_aspect("equal"); ax.set_xlabel("x (m)"); ax.set_ylabel("z (m)")
-    ax.set_title(_title(gait) + f"\nwalking tiles, {len(pick)} instants (colour = time)", fontsize=9)
+    ax.set_title(_title(gait) + f"\nwalking tiles, {len(pick)} instants (colour = time, right leg dashed)", fontsize=9)
     ax = fig.add_subplot(gs[1])
     _domain_bands(ax, gait)
     for i in range(2, len(qn)):

@@ -251,6 +251,12 @@ class RobotModel:
     def neutral(self) -> np.ndarray:
         return np.zeros(self.nq)
 
+    @property
+    def feet(self) -> list:
+        """(c1, c2) index pairs of contact points on one body (heel, toe of each foot)."""
+        b = self.contact_body
+        return [(c1, c2) for c2 in range(len(b)) for c1 in range(c2) if b[c1] == b[c2]]
+
     def contact_positions(self, q: np.ndarray) -> np.ndarray:
         """World (x, z) of every contact point, shape (nc, 2)."""
         data = self.model.createData()

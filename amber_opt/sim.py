@@ -431,7 +431,6 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
         Simulation settings (``SIM_DEFAULTS``: timestep, solref, solimp, radius, ...).
     """
     mujoco = _mujoco()
-    import pinocchio as pin
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps: expected an integer >= 1, got {steps!r}")
     robot = robot if robot is not None else _robot_of(gait)
@@ -467,9 +466,8 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
     dt = M.opt.timestep
     push = dist.get("push")
     in_contact = np.zeros(robot.nc, bool)
-    in_contact_raw = np.array([float(robot.contact_positions(gait.q[0])[c, 1]
-                                     - gait.terrain.height(np.array([robot.contact_positions(gait.q[0])[c, 0]]))[0]) < 1e-4
-                               for c in range(robot.nc)])
+    P0 = robot.contact_positions(gait.q[0])
+    in_contact_raw = gait.terrain.distance(P0[:, 0], P0[:, 1]) < 1e-4  # before the first step
     last_change = np.full(robot.nc, -1.0)
     events = []
     ts, qs, vs, us = [], [], [], []
@@ -495,11 +493,6 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
         mujoco.mj_step(M, d)
         nstep += 1
         energy += float(np.sum(np.abs(u * d.qvel[robot.actuated]))) * dt
-        # tracking error against the time-indexed reference of the current step
-        s_ = ctx.get("ctrl_state", {}).get("step", int(t // ref.T))
-        qr = ref.at(s_, (ref.tau_of_progress(q[0] - gait.q[0, 0] - s_ * ref.dx) if ref.dx > 0 else t - s_ * ref.T))[0]
-        err_sq += (qr[robot.actuated] - q[robot.actuated]) ** 2
-        n_err += 1
         # contact events (a change that holds for 5 ms)
         now = np.zeros(robot.nc, bool)
         for i in range(d.ncon):
@@ -526,6 +519,12 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
                 last_change[c] = -1.0
         if nstep % record_every == 0:
             ts.append(t); qs.append(q); vs.append(v); us.append(u)
+            # tracking error at the recorded samples, against the reference point of the
+            # hip's progress (the output controller's phase)
+            s_ = ctx.get("ctrl_state", {}).get("step", int(t // ref.T))
+            tau = ref.tau_of_progress(q[0] - gait.q[0, 0] - s_ * ref.dx) if ref.dx > 0 else t - s_ * ref.T
+            err_sq += (ref.at(s_, tau)[0][robot.actuated] - q[robot.actuated]) ** 2
+            n_err += 1
         # falls
         fell, reason = _fallen(robot, pdata, d.qpos, gait.terrain)
         if fell:

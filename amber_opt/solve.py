@@ -89,19 +89,25 @@ class GaitResult:
     # ----------------------------------------------------------- persistence
     _ARRAYS = ("dt", "x", "t", "q", "v", "a", "u", "contact_forces", "domain", "durations")
 
-    def save(self, path) -> Path:
-        """Write ``path`` (.npz): arrays plus a JSON header with everything else."""
+    def save(self, path, extra: dict | None = None, trajectories: bool = True) -> Path:
+        """Write ``path`` (.npz) atomically: arrays plus a JSON header with everything else.
+
+        ``extra``: more JSON header entries (a sweep's record and parameters);
+        ``trajectories=False`` keeps the figures only (failed sweep runs)."""
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
-        meta = {k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
-                                             "max_violation", "cot", "cot_objective", "step_time", "step_length", "speed",
-                                             "seed", "total_mass", "settings", "ipopt_options", "stats", "error")}
+        meta = dict(extra or {})
+        meta.update({k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
+                                                   "max_violation", "cot", "cot_objective", "step_time", "step_length",
+                                                   "speed", "seed", "total_mass", "settings", "ipopt_options", "stats",
+                                                   "error")})
         meta["terrain"] = repr(self.terrain)
         meta["nodes"] = list(self.nodes)
         from . import __version__
         meta["version"] = __version__
-        arrays = {k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
+        arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
+                  if trajectories else {})
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
         tmp.replace(path)
@@ -294,7 +300,8 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
             g = solve_gait(stage_terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
                            robot=robot, guess=guess, scaling=scaling, progress=progress, soften=False, **kw)
             its += g.iterations; tim += g.solve_time
-            hist.append(dict(settings={k_: (repr(v) if k_ == "terrain" else v) for k_, v in st.items()}, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
+            recorded = {k_: (repr(v) if k_ == "terrain" else v) for k_, v in st.items()}
+            hist.append(dict(settings=recorded, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
             x = g.x
             if g.status == "Interrupted":
                 return g

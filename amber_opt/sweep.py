@@ -205,24 +205,15 @@ def _load_store(store: Path, params: dict) -> dict:
 
 
 def _write_run(store: Path, rec: dict, g, params: dict):
-    """One run file, atomically: the GaitResult format plus the sweep record."""
+    """One run file, atomically: the GaitResult format plus the sweep record
+    (trajectories for converged runs only)."""
     path = _run_path(store, rec["index"])
-    tmp = path.with_name(path.name + ".part.npz")
-    meta = dict(sweep_record=rec, sweep_params=params)
+    extra = dict(sweep_record=rec, sweep_params=params)
     if g is not None:
-        from .solve import GaitResult, _json_default
-        if not g.success:  # keep figures, drop trajectories of failed runs
-            arrays = {}
-        else:
-            arrays = {k: np.asarray(getattr(g, k)) for k in GaitResult._ARRAYS if getattr(g, k) is not None}
-        m = {k: getattr(g, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
-                                       "max_violation", "cot", "cot_objective", "step_time", "step_length",
-                                       "speed", "seed", "total_mass", "settings", "ipopt_options", "stats", "error")}
-        m.update(terrain=repr(g.terrain), nodes=list(g.nodes), version=params["version"])
-        meta.update(m)
-        np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
-    else:
-        np.savez(tmp, meta=np.array(json.dumps(meta)))
+        g.save(path, extra=extra, trajectories=g.success)
+        return
+    tmp = path.with_name(path.name + ".part.npz")
+    np.savez(tmp, meta=np.array(json.dumps(extra)))
     os.replace(tmp, path)
 
 

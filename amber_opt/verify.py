@@ -163,8 +163,7 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
 def _riser_check(gait, robot, terrain, starts, tol, samples=32, sole=9):
     """Worst penetration of the literal profile by the soles, between nodes."""
     real = terrain.literal() if hasattr(terrain, "literal") else terrain
-    feet = [(c1, c2) for c2 in range(robot.nc) for c1 in range(c2)
-            if robot.contact_body[c1] == robot.contact_body[c2]]
+    feet = robot.feet
     b = np.linspace(0, 1, sole + 2)[:, None]
     s_ = np.linspace(0, 1, samples + 1)
     worst, where = 0.0, ""

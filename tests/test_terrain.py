@@ -105,6 +105,8 @@ def test_zero_terrains_are_flat(other):
 def test_nlp_jacobian_fd_on_terrains(terrain, seed):
     nlp = GaitNLP(terrain, nodes=SMALL)
     assert ("sole_clearance" in nlp.row_offsets) == (not terrain.planar)
+    r, c = nlp.jacobianstructure_all()
+    assert len(set(zip(r.tolist(), c.tolist()))) == len(r), "duplicate (row, col) pairs"
     x = nlp.random_guess(seed, "uniform")
     if not terrain.planar:
         # put the feet where the smooth profile is steep, so its derivative is exercised

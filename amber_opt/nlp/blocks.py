@@ -651,26 +651,21 @@ class SoleClearance(Block):
         self.cl = np.zeros(self.rows)
         self.cu = np.full(self.rows, INF)
 
-    def _points(self, pos, J):
-        """Sole points (K, nf, nb, 2) and Jacobians (K, nf, nb, 2, nv)."""
-        b = self.b[None, None, :, None]
+    def _blend(self, A):
+        """(1 - b) A[:, heel] + b A[:, toe] for every foot and fraction: (K, nf, nb, ...)."""
         c1 = [f[0] for f in self.feet]; c2 = [f[1] for f in self.feet]
-        P = (1 - b) * pos[:, c1, None, :] + b * pos[:, c2, None, :]
-        bJ = self.b[None, None, :, None, None]
-        JJ = (1 - bJ) * J[:, c1, None] + bJ * J[:, c2, None]
-        return P, JJ
+        b = self.b.reshape((1, 1, -1) + (1,) * (A.ndim - 2))
+        return (1 - b) * A[:, c1, None] + b * A[:, c2, None]
 
     def values(self, E):
         out = []
-        c1 = [f[0] for f in self.feet]; c2 = [f[1] for f in self.feet]
-        b = self.b[None, None, :, None]
         for pos in ([E.pos, E.mid_pos] if self.mid is not None else [E.pos]):
-            P = (1 - b) * pos[:, c1, None, :] + b * pos[:, c2, None, :]
+            P = self._blend(pos)
             out.append(self.terrain.distance(P[..., 0], P[..., 1]).ravel())
         return np.concatenate(out)
 
     def _grad(self, pos, J):
-        P, JJ = self._points(pos, J)
+        P, JJ = self._blend(pos), self._blend(J)                   # (K, nf, nb, 2), (K, nf, nb, 2, nv)
         gx, gz = self.terrain.distance_grad(P[..., 0], P[..., 1])  # (K, nf, nb)
         return gx[..., None] * JJ[..., 0, :] + gz[..., None] * JJ[..., 1, :]  # (K, nf, nb, nv)
 

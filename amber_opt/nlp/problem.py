@@ -131,15 +131,15 @@ class GaitNLP:
                        B.PowerSplit(L, r.actuated) if self.settings.power == "split" else B.PowerSlack(L, r.actuated)]
         if self.index1:
             self.blocks.append(B.ContactAcceleration(L, masks, self.t, self.nvec))
+        def fractions(k):  # k evenly spaced interior points of [0, 1]
+            return tuple((i + 1) / (k + 1) for i in range(k))
         mid = None
         if self.settings.midpoint_clearance:
-            k = self.settings.midpoint_samples
-            mid = B.MidpointDistance(L, masks, self.terrain, fractions=tuple((i + 1) / (k + 1) for i in range(k)))
+            mid = B.MidpointDistance(L, masks, self.terrain, fractions=fractions(self.settings.midpoint_samples))
             self.blocks.append(mid)
         if not self.terrain.planar and self.settings.sole_points > 0:
-            k = self.settings.sole_points
-            self.blocks.append(B.SoleClearance(L, masks, self.terrain, self._feet(),
-                                               fractions=tuple((i + 1) / (k + 1) for i in range(k)), mid=mid))
+            self.blocks.append(B.SoleClearance(L, masks, self.terrain, r.feet,
+                                               fractions=fractions(self.settings.sole_points), mid=mid))
         for n in range(nd):
             nxt = self.seq.next_domain(n)
             periodic = self.seq.transitions[n].relabel
@@ -197,11 +197,6 @@ class GaitNLP:
                 idx = [int(r.relabel.contact_perm[i]) for i in idx]
             out.append(tuple(sorted(idx)))
         return tuple(out)
-
-    def _feet(self):
-        """(c1, c2) pairs of contact points on one body (heel, toe of each foot)."""
-        b = self.robot.contact_body
-        return [(c1, c2) for c2 in range(len(b)) for c1 in range(c2) if b[c1] == b[c2]]
 
     def _probe_masks(self, probes=4):
         """Structural nonzeros of the per-node derivatives, from seeded random states."""

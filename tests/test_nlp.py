@@ -97,9 +97,12 @@ def test_ramp_zero_is_flat():
     assert np.array_equal(a.lb, b.lb) and np.array_equal(a.cl, b.cl)
 
 
-def test_modes_by_bounds(small):
+@pytest.mark.parametrize("unbounded_velocity", ["bounded", "drop"])
+def test_modes_by_bounds(unbounded_velocity):
     """Every domain encodes Eqs. 13-15 exactly as the sequence says."""
-    nlp = GaitNLP(Flat(), nodes=(5, 5, 5, 3), transcription="literal")
+    nlp = GaitNLP(Flat(), nodes=(5, 5, 5, 3), transcription="literal", unbounded_velocity=unbounded_velocity)
+    drop = unbounded_velocity == "drop"
+    o_vel = nlp.row_offsets["contact_velocity"][0]
     L = nlp.layout
     lam = L.idx(L.sl_lam).reshape(L.N, 4, 3)
     gam = L.idx(L.sl_gam).reshape(L.N, 4, 2)
@@ -122,12 +125,25 @@ def test_modes_by_bounds(small):
                 assert np.all(nlp.lb[lam[g, c]] == 0) and np.all(nlp.ub[lam[g, c]] == 0)
                 assert cl[row] == cu[row] == 0
                 assert nlp.ub[gam[g, c, 1]] == 0 and nlp.lb[gam[g, c, 1]] < 0
-                assert nlp.lb[gam[g, c, 0]] < 0 < nlp.ub[gam[g, c, 0]]
+                vrow = o_vel + 2 * (g * 4 + c)
+                assert cl[vrow + 1] == cu[vrow + 1] == 0
+                if drop:   # the tangential row only defines gamma_t (Eq. 15): not passed on
+                    assert nlp.lb[gam[g, c, 0]] == nlp.ub[gam[g, c, 0]] == 0
+                    assert cl[vrow] == -np.inf and cu[vrow] == np.inf
+                else:
+                    assert nlp.lb[gam[g, c, 0]] < 0 < nlp.ub[gam[g, c, 0]]
+                    assert cl[vrow] == cu[vrow] == 0
             else:
                 assert nlp.modes[g, c] == INACTIVE
                 assert np.all(nlp.ub[lam[g, c]] == 0)
                 assert cl[row] == 0 and cu[row] == np.inf
-                assert np.all(nlp.lb[gam[g, c]] < 0) and np.all(nlp.ub[gam[g, c]] > 0)
+                vrow = o_vel + 2 * (g * 4 + c)
+                if drop:   # Eq. 14: gamma unbounded, so its rows constrain nothing
+                    assert np.all(nlp.lb[gam[g, c]] == 0) and np.all(nlp.ub[gam[g, c]] == 0)
+                    assert np.all(cl[vrow:vrow + 2] == -np.inf) and np.all(cu[vrow:vrow + 2] == np.inf)
+                else:
+                    assert np.all(nlp.lb[gam[g, c]] < 0) and np.all(nlp.ub[gam[g, c]] > 0)
+                    assert np.all(cl[vrow:vrow + 2] == 0) and np.all(cu[vrow:vrow + 2] == 0)
 
 
 def test_same_rows_every_domain(small):

@@ -396,7 +396,8 @@ class Transition(Block):
                 self.cl[k] = self.cu[k] = terrain.step_run
         self.Mq_imp = masks.get("imp_dq")
 
-    def _dv(self, E):
+    def velocity_jump(self, E):
+        """``R v_first - v_last`` across this transition (nv,)."""
         vF = E.X[self.g_first, self.L.sl_v]
         vL = E.X[self.g_last, self.L.sl_v]
         return vF[self.perm] - vL
@@ -414,7 +415,7 @@ class Transition(Block):
         if self.impact:
             out.extend(E.impact[self.n]["res"])
         else:
-            out.extend(self._dv(E))
+            out.extend(self.velocity_jump(E))
         if self.periodic:
             if "run" in self.extra:
                 out.append(qL[0] - qF[0])

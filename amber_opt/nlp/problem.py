@@ -45,14 +45,11 @@ from ..model import RobotModel, load_amber3
 from ..terms import NodeTerms
 from ..terrain import as_terrain
 from . import blocks as B
+from .evaluation import Evaluator
 from .layout import Layout
 from .settings import Settings
 
 INF = np.inf
-
-
-class _Eval:
-    """Evaluation context: x, its node view and the model terms at every node."""
 
 
 def _check_nodes(nodes, ndom):
@@ -151,6 +148,8 @@ class GaitNLP:
         self._impact_blocks = {b.n: b for b in self.blocks if isinstance(b, B.Transition) and b.impact}
         self._mid_block = next((b for b in self.blocks if isinstance(b, B.MidpointDistance)), None)
         self._c = self._simpson()
+        self.evaluator = Evaluator(L, r, self.t, self.nvec, midpoints=self._mid_block,
+                                   impacts=self._impact_blocks, with_acceleration=self.index1)
         # global pattern, once
         rows, cols, self.row_offsets = [], [], {}
         off = 0
@@ -177,8 +176,6 @@ class GaitNLP:
         self.cl, self.cu = self._cl_all[self._keep], self._cu_all[self._keep]
         self.m = int(self._keep.sum())
         self.nnz = len(self._rows)
-        self._cache_key = None
-        self._cache_deriv = False
         self._E = None
 
     # ------------------------------------------------------------ structure
@@ -264,6 +261,7 @@ class GaitNLP:
         phi_lo = np.zeros((L.N, nc)); phi_hi = np.zeros((L.N, nc))
         cone_lo = np.zeros((L.N, nc)); cone_hi = np.full((L.N, nc), INF)
         acc_lo = np.full((L.N, nc, 2), -INF); acc_hi = np.full((L.N, nc, 2), INF)
+        vel_lo = np.zeros((L.N, nc, 2)); vel_hi = np.zeros((L.N, nc, 2))
         self.modes = np.empty((L.N, nc), dtype=object)
         self.imposed = np.zeros((L.N, nc, 3), bool)  # (phi, gamma_t, gamma_n) equality imposed
         free_t_first = {}  # (domain, c) -> tangential gamma freed at first node (flat foot)
@@ -339,6 +337,13 @@ class GaitNLP:
                             phi_lo[g, c] = -INF; phi_hi[g, c] = INF
                     elif mode == GUARD:
                         ub[gam[g, c, 1]] = 0.0
+                    # Eq. 14 (and Eq. 15's tangential part) leave gamma unbounded: the row
+                    # gamma - J v = 0 then only defines gamma and constrains nothing else
+                    if s.unbounded_velocity == "drop":
+                        for j, fr in ((0, mode in (INACTIVE, GUARD)), (1, mode == INACTIVE)):
+                            if fr:
+                                lb[gam[g, c, j]] = ub[gam[g, c, j]] = 0.0
+                                vel_lo[g, c, j], vel_hi[g, c, j] = -INF, INF
         # time steps
         lo, hi = s.dt_bounds
         for n, M in enumerate(self.nodes):
@@ -372,6 +377,8 @@ class GaitNLP:
                 lo_, hi_ = cone_lo.ravel(), cone_hi.ravel()
             elif isinstance(blk, B.ContactDistance):
                 lo_, hi_ = phi_lo.ravel(), phi_hi.ravel()
+            elif isinstance(blk, B.ContactVelocity):
+                lo_, hi_ = vel_lo.ravel(), vel_hi.ravel()
             elif isinstance(blk, B.ContactAcceleration):
                 lo_, hi_ = acc_lo.ravel(), acc_hi.ravel()
             elif isinstance(blk, B.MidpointDistance):
@@ -399,63 +406,12 @@ class GaitNLP:
 
     # ----------------------------------------------------------- evaluation
     def _eval(self, x, deriv: bool):
+        """The evaluation data at x (:class:`EvalData`), cached for the last x."""
         x = np.asarray(x, dtype=float)
-        if self._E is not None and (self._cache_deriv or not deriv) and np.array_equal(x, self._cache_key):
+        if self._E is not None and (self._E.deriv or not deriv) and np.array_equal(x, self._E.x):
             return self._E
-        L, r, T = self.layout, self.robot, self.terms
-        E = _Eval()
-        E.x = x.copy()
-        E.X = X = L.node_view(x)
-        E.q, E.v, E.a, E.u = X[:, L.sl_q], X[:, L.sl_v], X[:, L.sl_a], X[:, L.sl_u]
-        E.lam = X[:, L.sl_lam].reshape(L.N, r.nc, 3)
-        E.gam = X[:, L.sl_gam].reshape(L.N, r.nc, 2)
-        E.s = X[:, L.sl_s]
-        fn = E.lam[..., 0]; fx = E.lam[..., 2] - E.lam[..., 1]
-        F = fn[..., None] * self.nvec + fx[..., None] * self.t
-        N, nv, nc = L.N, r.nv, r.nc
-        E.res = np.empty((N, nv)); E.pos = np.empty((N, nc, 2)); E.vel = np.empty((N, nc, 2))
-        E.J = np.empty((N, nc, 2, nv)); E.acc = np.empty((N, nc, 2))
-        if deriv:
-            E.dq = np.empty((N, nv, nv)); E.dv = np.empty((N, nv, nv)); E.da = np.empty((N, nv, nv))
-            E.dvel = np.empty((N, nc, 2, nv))
-            E.dacc_q = np.empty((N, nc, 2, nv)); E.dacc_v = np.empty((N, nc, 2, nv))
-            E.df = np.empty((N, nc, nv, 2))
-            E.du = T.d_u
-        calc = T.calc if deriv else T.calc_values
-        for g in range(N):
-            calc(E.q[g], E.v[g], E.a[g], E.u[g], F[g])
-            E.res[g] = T.res; E.pos[g] = T.pos; E.vel[g] = T.vel; E.J[g] = T.J; E.acc[g] = T.acc
-            if deriv:
-                E.dq[g] = T.d_q; E.dv[g] = T.d_v; E.da[g] = T.d_a; E.dvel[g] = T.dvel_dq
-                E.dacc_q[g] = T.dacc_dq; E.dacc_v[g] = T.dacc_dv
-                E.df[g] = T.d_f
-        if deriv:  # d res / d (lam_n, lam_x-, lam_x+), (N, nv, nc, 3)
-            E.dlam = self._dlam_point(E.df).transpose(0, 2, 1, 3)
-        mid = self._mid_block
-        if mid is not None:
-            Qm = mid.qmid(E)
-            P_ = len(Qm)
-            E.mid_pos = np.empty((P_, nc, 2)); E.mid_J = np.empty((P_, nc, 2, nv))
-            for i in range(P_):
-                T.kinematics(Qm[i])
-                E.mid_pos[i] = T.pos; E.mid_J[i] = T.J
-        # transitions with an impact
-        E.impact = {}
-        for n, imp in enumerate(L.imp_idx):
-            if not imp:
-                continue
-            blk = self._impact_blocks[n]
-            qL = X[blk.g_last, L.sl_q]
-            dv = blk._dv(E)
-            F = {c: x[it] * self.t + x[inn] * self.nvec for c, (it, inn) in imp.items()}
-            res, dq, M, dF = T.impact(qL, dv, F)
-            E.impact[n] = dict(res=res, dq=dq, M=M, dF=dF)
-        g_first = L.domain_nodes[0][0]
-        g_last = L.domain_nodes[-1][-1]
-        E.comx_first, E.gcom_first = T.com_x(X[g_first, L.sl_q])
-        E.comx_last, E.gcom_last = T.com_x(X[g_last, L.sl_q])
-        self._E, self._cache_key, self._cache_deriv = E, E.x, deriv
-        return E
+        self._E = self.evaluator(x, deriv)
+        return self._E
 
     # ---------------------------------------------------- cyipopt protocol
     def _simpson(self):

@@ -83,7 +83,18 @@ class Settings:
     impulse_max : float, default 50.0
         Impact impulse bound (N s), each component.
     gamma_max : float, default 10.0
-        Bound on the contact-velocity slacks gamma where they are free (m/s).
+        Bound on the contact-velocity slacks gamma where they are free (m/s),
+        with ``unbounded_velocity="bounded"``.
+    unbounded_velocity : str, default "drop"
+        What IPOPT sees of a contact velocity row whose gamma the paper leaves
+        unbounded (Eq. 14: both components of an inactive point; Eq. 15: the
+        tangential one at a guard). Such a row ``gamma - J v = 0`` only
+        defines gamma and constrains nothing else. ``"drop"``: the row is
+        given no bound (so it is not passed to IPOPT) and gamma is fixed at
+        0: the same rows and variables in every domain, 600 fewer rows and
+        variables in IPOPT's KKT system at paper nodes. ``"bounded"``: gamma in
+        ``[-gamma_max, gamma_max]`` with the row imposed (the previous
+        default; it also caps inactive point speeds at ``gamma_max``).
     travel_max : float, default 3.0
         Upper bound of the COM travel variable d (m).
     anchor : str, default "l_toe"
@@ -107,6 +118,7 @@ class Settings:
     force_max: float = 3.0
     impulse_max: float = 50.0
     gamma_max: float = 10.0
+    unbounded_velocity: str = "drop"
     travel_max: float = 3.0
     anchor: str = "l_toe"
     power: str = "split"
@@ -136,6 +148,8 @@ class Settings:
             pos(n)
         if self.transcription not in TRANSCRIPTIONS:
             raise ValueError(f"transcription: expected one of {TRANSCRIPTIONS}, got {self.transcription!r}")
+        if self.unbounded_velocity not in ("drop", "bounded"):
+            raise ValueError(f"unbounded_velocity: expected 'drop' or 'bounded', got {self.unbounded_velocity!r}")
         if self.power not in ("split", "abs"):
             raise ValueError(f"power: expected 'split' or 'abs', got {self.power!r}")
         lo, hi = self.dt_bounds

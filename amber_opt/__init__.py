@@ -7,7 +7,7 @@ Initial Guesses", on the AMBER 3 model.
 from .model import RobotModel, Relabel, load_amber3
 from .terms import NodeTerms
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = ["RobotModel", "Relabel", "load_amber3", "NodeTerms", "__version__"]
 

@@ -1,7 +1,11 @@
 """solve_gait: one IPOPT solve of the hybrid NLP, and its result.
 
 IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
-with 25 pairs (no second derivatives), MUMPS, adaptive barrier update, user scaling from
+with 25 pairs (no second derivatives), MUMPS with the AMD ordering
+(``mumps_pivot_order=0``: about a quarter less time per iteration than MUMPS's
+automatic choice, METIS, on this KKT system), at most 1000 iterations (a run
+past them ends as ``Maximum_Iterations_Exceeded``, a recorded failure; no
+converged run of flat seeds 0-19 needed more than 562), adaptive barrier update, user scaling from
 :meth:`GaitNLP.scaling` (variables and rows divided by their typical sizes),
 ``tol = 1e-3`` on IPOPT's scaled optimality error (FROST's default) with the
 absolute constraint violation held to ``constr_viol_tol = 1e-6`` (N m, m, m/s
@@ -27,9 +31,10 @@ DEFAULT_IPOPT = dict(
     limited_memory_max_history=25,
     mu_strategy="adaptive",
     linear_solver="mumps",
+    mumps_pivot_order=0,
     tol=1e-3,
     constr_viol_tol=1e-6,
-    max_iter=3000,
+    max_iter=1000,
     max_wall_time=300.0,
     print_level=0,
 )
@@ -104,7 +109,7 @@ class GaitResult:
                                                    "error")})
         meta["terrain"] = repr(self.terrain)
         meta["nodes"] = list(self.nodes)
-        from . import __version__
+        from ._version import __version__
         meta["version"] = __version__
         arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
                   if trajectories else {})
@@ -378,7 +383,7 @@ def physical_cot(nlp: GaitNLP, x) -> float:
     X = L.node_view(np.asarray(x, float))
     P = np.abs(X[:, L.sl_u] * X[:, L.sl_v][:, r.actuated]).sum(axis=1)
     dt = np.asarray(x)[L.dt_idx][L.node_domain]
-    E = float(np.sum(nlp._c * dt * P))
+    E = float(np.sum(nlp.simpson_factors * dt * P))
     g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]
     d = r.com(X[g1, L.sl_q])[0] - r.com(X[g0, L.sl_q])[0]
     return E / (r.weight * d) if d > 0 else float("nan")

@@ -164,11 +164,11 @@ def _run_path(store: Path, i: int) -> Path:
 
 
 def _params(terrain, seed, nodes, guess, settings, ipopt_options) -> dict:
-    from . import __version__
-    from .nlp.problem import _check_nodes
+    from ._version import __version__
+    from .nlp.problem import check_nodes
     from .nlp.settings import Settings
     Settings.from_kwargs(**settings)  # bad settings fail here, naming the field, before any worker starts
-    _check_nodes(nodes, 4)
+    check_nodes(nodes, 4)
     return dict(terrain=repr(terrain), seed=int(seed), nodes=[int(k) for k in nodes], guess=str(guess),
                 settings=json.loads(json.dumps(settings)), ipopt_options=json.loads(json.dumps(ipopt_options)),
                 version=__version__)

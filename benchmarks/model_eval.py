@@ -1,8 +1,12 @@
-"""Time per node of all model terms and derivatives together (NodeTerms.calc).
+"""Time per node of all model terms and derivatives: the batched path and the per-node reference.
 
-    python benchmarks/model_eval.py [--calls 5000]
+    python benchmarks/model_eval.py [--calls 3000]
 
-Prints median (min-max) over batches, and the Pinocchio calls alone for comparison.
+The solver's path is the batched one (amber_opt.nlp.evaluation.Evaluator at paper
+nodes, fresh x every call): its time divided by the 68 nodes, with the
+Pinocchio calls and the batched contact algebra shown apart. The per-node
+reference (NodeTerms.calc) and the Pinocchio calls alone are timed for
+comparison. Prints median (min-max) over batches.
 """
 from __future__ import annotations
 
@@ -60,6 +64,28 @@ def main(argv=None):
             pin.getFrameJacobian(m, d, fid, LWA)
             pin.getPointVelocityDerivatives(m, d, j, pl, LWA)
     rows.append(("kinematics derivatives, 4 frames", timeit(kin, a.calls)))
+    # the batched path at paper nodes: fresh points, per node
+    from amber_opt import Flat, GaitNLP
+    nlp = GaitNLP(Flat(), nodes=(21, 21, 21, 5))
+    N = nlp.layout.N
+    xs = [nlp.random_guess(s_, "uniform") for s_ in range(20)]
+    it = iter(range(10 ** 9))
+
+    def fresh(deriv):
+        return lambda: nlp.evaluator(xs[next(it) % len(xs)], deriv)
+    per = lambda t: tuple(x / N for x in t)  # noqa: E731
+    rows.append((f"batched, all terms + derivatives (/{N} nodes)", per(timeit(fresh(True), max(1, a.calls // 50), 7))))
+    rows.append((f"batched, values only (/{N} nodes)", per(timeit(fresh(False), max(1, a.calls // 50), 7))))
+    E = nlp.evaluator(xs[0], True)
+    bt = nlp.evaluator.batch
+
+    def algebra():
+        pos, J, P = bt.points(E.q, E.Jw)
+        H = bt.hessians(P)
+        bt.velocities(J, H, E.v)
+        bt.accelerations(J, H, P, E.v, E.a)
+        bt.jtf_dq(H, E.F)
+    rows.append((f"  of which contact algebra (/{N} nodes)", per(timeit(algebra, max(1, a.calls // 50), 7))))
     for name, (med, lo, hi) in rows:
         print(f"{name:<45} {med:7.1f} us  ({lo:.1f}-{hi:.1f})")
 

@@ -95,6 +95,16 @@ def main(argv=None):
         print(f"best gait: seed {best['seed']}, dt {[round(d, 5) for d in best['dt']]}, step time {best['step_time']:.3f} s, "
               f"speed {best['speed']:.3f} m/s")
         print(f"verified: {sum(1 for r in ok if r['verify_ok'])}/{len(ok)}")
+    ts_all = np.array([r["solve_time"] for r in rows])
+    print(f"solve time of all runs: median {np.median(ts_all):.1f} s, mean {ts_all.mean():.1f} s, "
+          f"90% {np.percentile(ts_all, 90):.1f} s, max {ts_all.max():.1f} s")
+    # what an iteration cap would cost: a run is deterministic, so a capped run is this run cut at
+    # the cap (its time scaled by the share of iterations it keeps)
+    for cap in (500, 800, 1000, 1500):
+        lost = [r for r in ok if r["iterations"] > cap]
+        t_cap = np.array([r["solve_time"] * min(1.0, cap / max(r["iterations"], 1)) for r in rows])
+        print(f"  cap at {cap:4d} iterations: {len(ok) - len(lost)}/{len(rows)} converged "
+              f"(loses {len(lost)}), mean time {t_cap.mean():.1f} s, median {np.median(t_cap):.1f} s")
 
 
 if __name__ == "__main__":

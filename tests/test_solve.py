@@ -6,7 +6,7 @@ from amber_opt import Flat, GaitNLP, GaitResult, solve_gait, verify
 from amber_opt.terrain import Flat as _Flat
 
 TINY = (5, 5, 5, 3)      # failure paths and bad input
-SMALL = (9, 9, 9, 3)     # a converged gait: seed 1 converges here in ~240 iterations (measured)
+SMALL = (9, 9, 9, 3)     # a converged, verified gait: seed 5 converges here in ~310 iterations (measured)
 FAST = dict(max_wall_time=120.0)
 
 
@@ -20,7 +20,7 @@ def test_contract_fields(gait):
     assert gait.dt.shape == (4,) and gait.nodes == SMALL and gait.total_mass == pytest.approx(33.4)
     assert gait.step_time == pytest.approx(gait.t[-1] - gait.t[0])
     assert gait.speed == pytest.approx(gait.step_length / gait.step_time)
-    assert gait.cot > 0 and gait.seed == 1 and isinstance(gait.terrain, _Flat)
+    assert gait.cot > 0 and gait.seed == 5 and isinstance(gait.terrain, _Flat)
     # a domain's first node shares the previous domain's last time; even spacing inside
     starts = np.r_[0, np.cumsum(SMALL)]
     for n in range(1, 4):

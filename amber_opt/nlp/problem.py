@@ -52,7 +52,8 @@ from .settings import Settings
 INF = np.inf
 
 
-def _check_nodes(nodes, ndom):
+def check_nodes(nodes, ndom):
+    """``nodes`` as a tuple of ``ndom`` odd integers >= 3, or an error naming ``nodes``."""
     try:
         nodes = tuple(int(k) for k in nodes)
     except Exception:
@@ -90,6 +91,11 @@ class GaitNLP:
         Where each variable lives (documented in :mod:`amber_opt.nlp.layout`).
     blocks : list of Block
         The constraint blocks, in row order.
+    simpson_factors : np.ndarray (N,)
+        Simpson weight factors c_k of Eq. 10 at every node (w_k = c_k dt_n).
+    evaluator : Evaluator
+        Fills the evaluation data (:class:`~amber_opt.nlp.evaluation.EvalData`) at an x;
+        the blocks read nothing else.
     """
 
     def __init__(self, terrain, nodes=(21, 21, 21, 5), robot: RobotModel | None = None,
@@ -102,7 +108,7 @@ class GaitNLP:
         if tuple(seq.contact_names) != tuple(self.robot.contact_frames):
             raise ValueError(f"sequence: contact names {seq.contact_names} do not match the robot's "
                              f"{self.robot.contact_frames}")
-        self.nodes = _check_nodes(nodes, len(seq))
+        self.nodes = check_nodes(nodes, len(seq))
         self.seq = seq.with_nodes(self.nodes)
         self.settings = Settings.from_kwargs(**settings)
         if self.settings.pitch_range is None:  # the paper's rule for this terrain
@@ -147,7 +153,7 @@ class GaitNLP:
         # blocks the evaluation needs by role, found once (not on every callback)
         self._impact_blocks = {b.n: b for b in self.blocks if isinstance(b, B.Transition) and b.impact}
         self._mid_block = next((b for b in self.blocks if isinstance(b, B.MidpointDistance)), None)
-        self._c = self._simpson()
+        self.simpson_factors = self._simpson()
         self.evaluator = Evaluator(L, r, self.t, self.nvec, midpoints=self._mid_block,
                                    impacts=self._impact_blocks, with_acceleration=self.index1)
         # global pattern, once
@@ -160,20 +166,20 @@ class GaitNLP:
             off += blk.rows
         self.m = off
         self._rows = np.concatenate(rows).astype(np.int64)
-        self._cols = np.concatenate(cols).astype(np.int64)
+        self.simpson_factorsols = np.concatenate(cols).astype(np.int64)
         self.nnz = len(self._rows)
         self._bounds()
         # rows with no finite bound constrain nothing: every block keeps them (same
         # rows in every domain), but IPOPT is given only the bounded ones
-        self._cl_all, self._cu_all = self.cl, self.cu
+        self.simpson_factorsl_all, self.simpson_factorsu_all = self.cl, self.cu
         self.m_all = self.m
-        self._keep = np.isfinite(self._cl_all) | np.isfinite(self._cu_all)
+        self._keep = np.isfinite(self.simpson_factorsl_all) | np.isfinite(self.simpson_factorsu_all)
         self._keep_nz = self._keep[self._rows]
         new_index = np.cumsum(self._keep) - 1
-        self._rows_all, self._cols_all = self._rows, self._cols
+        self._rows_all, self.simpson_factorsols_all = self._rows, self.simpson_factorsols
         self._rows = new_index[self._rows_all[self._keep_nz]]
-        self._cols = self._cols_all[self._keep_nz]
-        self.cl, self.cu = self._cl_all[self._keep], self._cu_all[self._keep]
+        self.simpson_factorsols = self.simpson_factorsols_all[self._keep_nz]
+        self.cl, self.cu = self.simpson_factorsl_all[self._keep], self.simpson_factorsu_all[self._keep]
         self.m = int(self._keep.sum())
         self.nnz = len(self._rows)
         self._E = None
@@ -430,7 +436,7 @@ class GaitNLP:
         L = self.layout
         S = L.node_view(x)[:, L.sl_s].sum(axis=1)
         dt = x[L.dt_idx][L.node_domain]
-        return float(np.sum(self._c * dt * S))
+        return float(np.sum(self.simpson_factors * dt * S))
 
     def objective(self, x):
         """Cost of transport, Eq. 11: energy / (m g d)."""
@@ -444,9 +450,9 @@ class GaitNLP:
         g = np.zeros(self.n)
         dt = x[L.dt_idx][L.node_domain]
         S = L.node_view(x)[:, L.sl_s].sum(axis=1)
-        g[L.idx(L.sl_s)] = (self._c * dt / mgd)[:, None]
+        g[L.idx(L.sl_s)] = (self.simpson_factors * dt / mgd)[:, None]
         for n, nodes in enumerate(L.domain_nodes):
-            g[L.dt_idx[n]] = np.sum(self._c[nodes] * S[nodes]) / mgd
+            g[L.dt_idx[n]] = np.sum(self.simpson_factors[nodes] * S[nodes]) / mgd
         g[L.d_idx] = -self.energy(x) / (mgd * x[L.d_idx])
         return g
 
@@ -461,18 +467,18 @@ class GaitNLP:
         return np.concatenate([blk.jac(E) for blk in self.blocks])
 
     def jacobianstructure_all(self):
-        return self._rows_all, self._cols_all
+        return self._rows_all, self.simpson_factorsols_all
 
     def bounds_all(self):
         """(cl, cu) of every block row."""
-        return self._cl_all, self._cu_all
+        return self.simpson_factorsl_all, self.simpson_factorsu_all
 
     def constraints(self, x):
         """The bounded rows (what IPOPT sees), in block order."""
         return self.constraints_all(x)[self._keep]
 
     def jacobianstructure(self):
-        return self._rows, self._cols
+        return self._rows, self.simpson_factorsols
 
     def jacobian(self, x):
         return self.jacobian_all(x)[self._keep_nz]
@@ -550,14 +556,14 @@ class GaitNLP:
     def summary(self) -> dict:
         """Sizes of the NLP, counted as IPOPT sees them (fixed variables removed)."""
         free = int(np.sum(self.lb < self.ub))
-        cl, cu = self._cl_all, self._cu_all
+        cl, cu = self.simpson_factorsl_all, self.simpson_factorsu_all
         eq = cl == cu
         finite = np.isfinite(cl) | np.isfinite(cu)
         ineq = (~eq) & finite
         free_rows = ~finite
         # nonzeros in free columns only
         fixed = self.lb == self.ub
-        nnz_free = int(np.sum(~fixed[self._cols_all] & finite[self._rows_all]))
+        nnz_free = int(np.sum(~fixed[self.simpson_factorsols_all] & finite[self._rows_all]))
         rows_per_block = {b.name: b.rows for b in self.blocks}
         rows_per_block_bounded = {b.name: int(finite[slice(*self.row_offsets[b.name])].sum()) for b in self.blocks}
         m_eff = int(eq.sum() + ineq.sum())

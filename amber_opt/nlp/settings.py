@@ -85,16 +85,19 @@ class Settings:
     gamma_max : float, default 10.0
         Bound on the contact-velocity slacks gamma where they are free (m/s),
         with ``unbounded_velocity="bounded"``.
-    unbounded_velocity : str, default "drop"
+    unbounded_velocity : str, default "bounded"
         What IPOPT sees of a contact velocity row whose gamma the paper leaves
         unbounded (Eq. 14: both components of an inactive point; Eq. 15: the
         tangential one at a guard). Such a row ``gamma - J v = 0`` only
         defines gamma and constrains nothing else. ``"drop"``: the row is
         given no bound (so it is not passed to IPOPT) and gamma is fixed at
-        0: the same rows and variables in every domain, 600 fewer rows and
-        variables in IPOPT's KKT system at paper nodes. ``"bounded"``: gamma in
-        ``[-gamma_max, gamma_max]`` with the row imposed (the previous
-        default; it also caps inactive point speeds at ``gamma_max``).
+        0: the same rows and variables in every domain, 302 rows and 302
+        variables fewer in IPOPT's KKT system at paper nodes. ``"bounded"``:
+        gamma in ``[-gamma_max, gamma_max]`` with the row imposed (it also caps
+        inactive point speeds at ``gamma_max``). Measured on flat seeds 0-19
+        (benchmarks/README.md): "drop" 19/20 converged, median 11.6 s, 38.7
+        ms per iteration; "bounded" 20/20, median 14.1 s, 40.7 ms: no clear
+        gain, one gait fewer, so "bounded" stays the default.
     travel_max : float, default 3.0
         Upper bound of the COM travel variable d (m).
     anchor : str, default "l_toe"
@@ -118,7 +121,7 @@ class Settings:
     force_max: float = 3.0
     impulse_max: float = 50.0
     gamma_max: float = 10.0
-    unbounded_velocity: str = "drop"
+    unbounded_velocity: str = "bounded"
     travel_max: float = 3.0
     anchor: str = "l_toe"
     power: str = "split"

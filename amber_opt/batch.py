@@ -61,8 +61,7 @@ class BatchTerms:
         m = robot.model
         self.model = m
         self.data = m.createData()
-        self.nv, self.nc, self.nu = m.nv, robot.nc, robot.nu
-        self.B = robot.B
+        self.nv, self.nc = m.nv, robot.nc
         nv = m.nv
         kinds = {}
         for j in range(1, m.njoints):
@@ -86,9 +85,6 @@ class BatchTerms:
             self.rev_idx[c, :len(r)] = r
             self.rev_idx[c, len(r):] = r[-1]
             self._pad[c, len(r):] = True
-        self.in_chain = np.zeros((self.nc, nv), bool)
-        for c, ch in enumerate(chains):
-            self.in_chain[c, ch] = True
         # signs of the revolute axes (constant on a planar chain) and the prismatic axes
         q0 = np.zeros(m.nq)
         J0 = pin.computeJointJacobians(m, self.data, q0).copy()
@@ -97,8 +93,11 @@ class BatchTerms:
         if np.any(np.abs(self.sign_all[self.revolute]) != 1.0):
             raise ValueError("robot: every revolute joint must turn about +-y for the batched path")
         self.s = np.where(self._pad, 0.0, self.sign_all[self.rev_idx])          # (nc, K)
-        self.prismatic_cols = J0[_XZ][:, ~self.revolute]                        # (2, npri)
-        self.pri = np.nonzero(~self.revolute)[0]
+        # the prismatic (base) columns of every point Jacobian are constant: a template
+        self._J0 = np.zeros((self.nc, 2, nv))
+        for c, ch in enumerate(chains):
+            pri = [k for k in ch if not self.revolute[k]]
+            self._J0[c][:, pri] = J0[_XZ][:, pri]
         # foot angle offsets and contact offsets in the foot frame, from q = 0
         self.theta0 = np.zeros(self.nc)
         self.r = np.zeros((self.nc, 2))
@@ -114,8 +113,7 @@ class BatchTerms:
         s = self.s
         self._s2 = s[:, :, None] * s[:, None, :]                                # (nc, K, K)
         self._s3 = self._s2[:, :, :, None] * s[:, None, None, :]                # (nc, K, K, K)
-        # flat scatter of per-chain columns into (nc, 2, nv): valid (not padded) entries
-        self._valid = ~self._pad
+        self._valid = ~self._pad                                                # chain entries, not padding
         self._check(np.random.default_rng(7))
 
     # ------------------------------------------------------------ Pinocchio
@@ -155,12 +153,11 @@ class BatchTerms:
         pos[..., 0] = foot[..., 0] + c_ * rx + s_ * rz
         pos[..., 1] = foot[..., 1] - s_ * rx + c_ * rz
         P = pos[:, :, None, :] - O[:, self.rev_idx]                 # (B, nc, K, 2)
-        J = np.zeros((len(Q), self.nc, 2, self.nv))
+        J = np.repeat(self._J0[None], len(Q), axis=0)               # prismatic columns set
         cols = self.s[None, :, :, None] * _S(P)                     # (B, nc, K, 2)
         for c in range(self.nc):
             v = self._valid[c]
             J[:, c][:, :, self.rev_idx[c, v]] = cols[:, c, v].transpose(0, 2, 1)
-            J[:, c][:, :, self.pri] = np.where(self.in_chain[c, self.pri], self.prismatic_cols, 0.0)
         return pos, J, P
 
     def hessians(self, P):

@@ -4,8 +4,9 @@ IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
 with 25 pairs (no second derivatives), MUMPS with the AMD ordering
 (``mumps_pivot_order=0``: about a quarter less time per iteration than MUMPS's
 automatic choice, METIS, on this KKT system), at most 1000 iterations (a run
-past them ends as ``Maximum_Iterations_Exceeded``, a recorded failure; no
-converged run of flat seeds 0-19 needed more than 562), adaptive barrier update, user scaling from
+past them ends as ``Maximum_Iterations_Exceeded``, a recorded failure; what
+the cap costs is in benchmarks/README.md), no licence banner (``sb``),
+adaptive barrier update, user scaling from
 :meth:`GaitNLP.scaling` (variables and rows divided by their typical sizes),
 ``tol = 1e-3`` on IPOPT's scaled optimality error (FROST's default) with the
 absolute constraint violation held to ``constr_viol_tol = 1e-6`` (N m, m, m/s
@@ -37,6 +38,7 @@ DEFAULT_IPOPT = dict(
     max_iter=1000,
     max_wall_time=300.0,
     print_level=0,
+    sb="yes",
 )
 
 STATUS_TEXT = {

@@ -146,35 +146,6 @@ class NodeTerms:
                 self._jtf_dq(c, Jc, fc, self.d_q, -1.0)
         return self
 
-    def kinematics(self, q) -> "NodeTerms":
-        """Contact positions and Jacobians only (``pos``, ``J``), at q."""
-        m, d = self.robot.model, self.data
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
-        for c, fid in enumerate(self.robot.contact_frame_ids):
-            self.J[c] = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
-            self.pos[c] = d.oMf[fid].translation[_XZ]
-        return self
-
-    def calc_values(self, q, v, a, u, f) -> "NodeTerms":
-        """Values only (res, pos, J, vel, acc), no derivatives: for constraint
-        evaluations, which IPOPT makes about three times as often as Jacobians."""
-        m, d = self.robot.model, self.data
-        pin.forwardKinematics(m, d, q, v, a)
-        pin.computeJointJacobians(m, d)
-        pin.updateFramePlacements(m, d)
-        self.res[:] = pin.rnea(m, d, q, v, a)
-        self.res -= self.B @ u
-        for c, fid in enumerate(self.robot.contact_frame_ids):
-            Jc = pin.getFrameJacobian(m, d, fid, LWA)[_XZ]
-            self.J[c] = Jc
-            self.pos[c] = d.oMf[fid].translation[_XZ]
-            self.vel[c] = Jc @ v
-            self.res -= Jc.T @ f[c]
-            if self.with_acceleration:
-                self.acc[c] = pin.getFrameClassicalAcceleration(m, d, fid, LWA).linear[_XZ]
-        return self
-
     def impact(self, q, dv, impulses: dict):
         """Impact residual ``M(q) dv - sum_e J_e^T dF_e`` and derivatives.
 

@@ -166,12 +166,3 @@ def test_contact_acceleration_derivatives(robot, seed):
         assert_close(T.dacc_dv[c], jac_fd(lambda x: acc(q, x, a), v), what=f"dacc/dv[{c}]")
         assert_close(T.J[c], jac_fd(lambda x: acc(q, v, x), a), what=f"dacc/da[{c}]")
         assert_close(T.dvel_dq[c], jac_fd(lambda x: T2.calc(x, v, a, u, f).vel[c].copy(), q), what=f"dvel/dq[{c}]")
-
-
-@pytest.mark.parametrize("seed", SEEDS[:2])
-def test_values_only_path_matches(robot, seed):
-    q, v, a, u, f = random_state(robot, seed)
-    T1, T2 = NodeTerms(robot, with_acceleration=True), NodeTerms(robot, with_acceleration=True)
-    T1.calc(q, v, a, u, f); T2.calc_values(q, v, a, u, f)
-    for k in ("res", "pos", "J", "vel", "acc"):
-        assert_close(getattr(T2, k), getattr(T1, k), rtol=1e-12, atol=1e-10, what=k)

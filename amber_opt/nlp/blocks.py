@@ -413,7 +413,7 @@ class Transition(Block):
                 val += self.terrain.step_slope * (qL[0] - qF[0])
             out.append(val)
         if self.impact:
-            out.extend(E.impact[self.n]["res"])
+            out.extend(E.impact[self.n].res)
         else:
             out.extend(self.velocity_jump(E))
         if self.periodic:
@@ -432,7 +432,7 @@ class Transition(Block):
                 out += [s, -s]
         if self.impact:
             I = E.impact[self.n]
-            M, dq, dF = I["M"], I["dq"], I["dF"]
+            M, dq, dF = I.M, I.dq, I.dF
             MR = np.zeros((nv, nv))
             MR[:, self.perm] = M  # d/dv_first[j] of M (v_first[perm]) : column perm[i] gets M[:, i]
             for i in range(nv):

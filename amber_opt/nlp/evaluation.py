@@ -1,7 +1,7 @@
 """The evaluation data of one x: every model term the blocks read, all nodes at once.
 
-:class:`Evaluator` fills one preallocated :class:`EvalData` in place per x.
-Pinocchio runs once per configuration (the RNEA derivatives at the nodes, the
+:class:`Evaluator` refills one :class:`EvalData` per x (Pinocchio's outputs
+into preallocated arrays, the batched terms as new arrays). Pinocchio runs once per configuration (the RNEA derivatives at the nodes, the
 joint Jacobians at the between-node samples); the contact algebra around it is
 batched over nodes (:mod:`amber_opt.batch`). The impact maps (one per
 transition with a strike) and the two COM terms of Eq. 8 stay per call.
@@ -28,9 +28,6 @@ class ImpactData:
     dq: np.ndarray
     M: np.ndarray
     dF: dict
-
-    def __getitem__(self, k):  # dict-style access kept for the blocks
-        return getattr(self, k)
 
 
 @dataclass
@@ -136,6 +133,7 @@ class Evaluator:
         self.E = E
         iu = np.arange(nv)
         self._lower = iu[:, None] > iu[None, :]
+        self._BT = robot.B.T.copy()                                     # (nu, nv)
         # dres/dlam factors: d f_world / d (lam_n, lam_x-, lam_x+) = (n, -t, t)
         self._dF = np.stack([self.nvec, -self.t, self.t], axis=1)      # (2, 3)
 
@@ -167,7 +165,7 @@ class Evaluator:
         E.vel, E.dvel = b.velocities(E.J, H, v, with_derivative=deriv)
         if self.with_acceleration:
             E.acc, E.dacc_q, E.dacc_v = b.accelerations(E.J, H, Pc, v, a, with_derivative=deriv)
-        E.res = E.tau - np.einsum("gcin,gci->gn", E.J, E.F) - E.u @ self.robot.B.T
+        E.res = E.tau - np.einsum("gcin,gci->gn", E.J, E.F) - E.u @ self._BT
         if deriv:
             E.dq -= b.jtf_dq(H, E.F)
             # d res / d lam = -J^T (n, -t, t): (N, nv, nc, 3)

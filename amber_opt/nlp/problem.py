@@ -166,20 +166,20 @@ class GaitNLP:
             off += blk.rows
         self.m = off
         self._rows = np.concatenate(rows).astype(np.int64)
-        self.simpson_factorsols = np.concatenate(cols).astype(np.int64)
+        self._cols = np.concatenate(cols).astype(np.int64)
         self.nnz = len(self._rows)
         self._bounds()
         # rows with no finite bound constrain nothing: every block keeps them (same
         # rows in every domain), but IPOPT is given only the bounded ones
-        self.simpson_factorsl_all, self.simpson_factorsu_all = self.cl, self.cu
+        self._cl_all, self._cu_all = self.cl, self.cu
         self.m_all = self.m
-        self._keep = np.isfinite(self.simpson_factorsl_all) | np.isfinite(self.simpson_factorsu_all)
+        self._keep = np.isfinite(self._cl_all) | np.isfinite(self._cu_all)
         self._keep_nz = self._keep[self._rows]
         new_index = np.cumsum(self._keep) - 1
-        self._rows_all, self.simpson_factorsols_all = self._rows, self.simpson_factorsols
+        self._rows_all, self._cols_all = self._rows, self._cols
         self._rows = new_index[self._rows_all[self._keep_nz]]
-        self.simpson_factorsols = self.simpson_factorsols_all[self._keep_nz]
-        self.cl, self.cu = self.simpson_factorsl_all[self._keep], self.simpson_factorsu_all[self._keep]
+        self._cols = self._cols_all[self._keep_nz]
+        self.cl, self.cu = self._cl_all[self._keep], self._cu_all[self._keep]
         self.m = int(self._keep.sum())
         self.nnz = len(self._rows)
         self._E = None
@@ -467,18 +467,18 @@ class GaitNLP:
         return np.concatenate([blk.jac(E) for blk in self.blocks])
 
     def jacobianstructure_all(self):
-        return self._rows_all, self.simpson_factorsols_all
+        return self._rows_all, self._cols_all
 
     def bounds_all(self):
         """(cl, cu) of every block row."""
-        return self.simpson_factorsl_all, self.simpson_factorsu_all
+        return self._cl_all, self._cu_all
 
     def constraints(self, x):
         """The bounded rows (what IPOPT sees), in block order."""
         return self.constraints_all(x)[self._keep]
 
     def jacobianstructure(self):
-        return self._rows, self.simpson_factorsols
+        return self._rows, self._cols
 
     def jacobian(self, x):
         return self.jacobian_all(x)[self._keep_nz]
@@ -556,14 +556,14 @@ class GaitNLP:
     def summary(self) -> dict:
         """Sizes of the NLP, counted as IPOPT sees them (fixed variables removed)."""
         free = int(np.sum(self.lb < self.ub))
-        cl, cu = self.simpson_factorsl_all, self.simpson_factorsu_all
+        cl, cu = self._cl_all, self._cu_all
         eq = cl == cu
         finite = np.isfinite(cl) | np.isfinite(cu)
         ineq = (~eq) & finite
         free_rows = ~finite
         # nonzeros in free columns only
         fixed = self.lb == self.ub
-        nnz_free = int(np.sum(~fixed[self.simpson_factorsols_all] & finite[self._rows_all]))
+        nnz_free = int(np.sum(~fixed[self._cols_all] & finite[self._rows_all]))
         rows_per_block = {b.name: b.rows for b in self.blocks}
         rows_per_block_bounded = {b.name: int(finite[slice(*self.row_offsets[b.name])].sum()) for b in self.blocks}
         m_eff = int(eq.sum() + ineq.sum())

@@ -94,10 +94,9 @@ class Settings:
         0: the same rows and variables in every domain, 302 rows and 302
         variables fewer in IPOPT's KKT system at paper nodes. ``"bounded"``:
         gamma in ``[-gamma_max, gamma_max]`` with the row imposed (it also caps
-        inactive point speeds at ``gamma_max``). Measured on flat seeds 0-19
-        (benchmarks/README.md): "drop" 19/20 converged, median 11.6 s, 38.7
-        ms per iteration; "bounded" 20/20, median 14.1 s, 40.7 ms: no clear
-        gain, one gait fewer, so "bounded" stays the default.
+        inactive point speeds at ``gamma_max``). "drop" measured no clear gain
+        and one converged gait fewer on flat seeds 0-19 (benchmarks/README.md,
+        speed table), so "bounded" stays the default.
     travel_max : float, default 3.0
         Upper bound of the COM travel variable d (m).
     anchor : str, default "l_toe"

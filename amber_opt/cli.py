@@ -32,7 +32,9 @@ def _parse_nodes(text: str):
         raise ValueError(f"--nodes: expected odd integers like 21,21,21,5, got {text!r}") from None
 
 
-def _parse_kv(items, flag):
+def parse_kv(items, flag="--set"):
+    """KEY=VALUE strings to a dict, values as Python literals where they parse
+    (``--set d_min=0.8 --ipopt max_iter=500``); an error names ``flag``."""
     import ast
     out = {}
     for it in items or []:
@@ -69,7 +71,7 @@ def _out_path(text: str, flag: str = "--out", suffixes=None):
 
 def _load_gait(text: str):
     from pathlib import Path
-    from .solve import GaitResult
+    from .result import GaitResult
     path = Path(text)
     if not path.exists():
         raise ValueError(f"gait: no such file {text!r}")
@@ -101,8 +103,8 @@ def _solve(args) -> int:
             last[0] = now
             sys.stderr.write(f"\r  iteration {it:5d}  objective {obj:10.4g}  infeasibility {inf_pr:9.2e}   ")
             sys.stderr.flush()
-    gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=_parse_kv(args.ipopt, "--ipopt"),
-                      progress=None if args.quiet else progress, **_parse_kv(args.set, "--set"))
+    gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
+                      progress=None if args.quiet else progress, **parse_kv(args.set, "--set"))
     if not args.quiet:
         sys.stderr.write("\n")
     path = gait.save(out)
@@ -135,7 +137,7 @@ def _sweep(args) -> int:
     nodes = _parse_nodes(args.nodes)
     r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
               workers=args.workers, max_wall_time=args.max_wall_time, progress=not args.quiet,
-              ipopt_options=_parse_kv(args.ipopt, "--ipopt"), **_parse_kv(args.set, "--set"))
+              ipopt_options=parse_kv(args.ipopt, "--ipopt"), **parse_kv(args.set, "--set"))
     print(r.summary())
     print(f"runs in {args.store} ({r.solved_now} solved now, {r.n - r.solved_now} already stored)")
     return 0
@@ -149,7 +151,7 @@ def _table2(args) -> int:
         parse_terrain(t)
     plot = _out_path(args.plot, "--plot", PLOT_SUFFIXES) if args.plot else None
     res = table2(seeds=args.seeds, store=args.store, terrains=terrains, nodes=nodes, workers=args.workers,
-                 executor=_executor(args), progress=not args.quiet, **_parse_kv(args.set, "--set"))
+                 executor=_executor(args), progress=not args.quiet, **parse_kv(args.set, "--set"))
     print(format_table2(res))
     if plot is not None:
         from .plots import cot_histogram

@@ -14,16 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .verify import hermite
-
-def hermite_rate(q0, v0, q1, v1, h, s):
-    """Time derivative of :func:`amber_opt.verify.hermite` at fractions s."""
-    s = np.asarray(s)[:, None]
-    d00 = (6 * s**2 - 6 * s) / h
-    d10 = 3 * s**2 - 4 * s + 1
-    d01 = (-6 * s**2 + 6 * s) / h
-    d11 = 3 * s**2 - 2 * s
-    return d00 * q0 + d10 * v0 + d01 * q1 + d11 * v1
+from .hermite_simpson import hermite, hermite_rate
 
 
 UNITS = {"t": "s", "domain": "-", "x": "m", "z": "m", "pitch": "rad"}
@@ -31,7 +22,7 @@ UNITS = {"t": "s", "domain": "-", "x": "m", "z": "m", "pitch": "rad"}
 
 def column_names(robot, gait):
     """Names of q, v, u, forces columns (joint names from the model)."""
-    qn = ["x", "z", "pitch"] + [robot.model.names[j] for j in range(4, robot.model.njoints)]
+    qn = ["x", "z", "pitch"] + robot.joint_names
     vn = [f"d{n}" for n in qn]
     un = [f"u_{qn[i]}" for i in robot.actuated]
     fn = [f"F_{c}_{ax}" for c in robot.contact_frames for ax in ("x", "z")]
@@ -84,11 +75,10 @@ def resample(gait, rate: float = 1000.0) -> dict:
 
 def export(gait, out, rate: float = 1000.0, robot=None) -> Path:
     """Write the resampled gait to ``out`` (.csv or .json); returns the path."""
-    from .model import load_amber3
     out = Path(out)
     if out.suffix.lower() not in (".csv", ".json"):
         raise ValueError(f"out: expected a .csv or .json file name, got {str(out)!r}")
-    robot = robot if robot is not None else load_amber3(gait.total_mass)
+    robot = robot if robot is not None else gait.robot()
     S = resample(gait, rate)
     qn, vn, un, fn = column_names(robot, gait)
     cols = ["t", "domain"] + qn + vn + un + fn

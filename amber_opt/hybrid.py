@@ -105,6 +105,24 @@ class ContactSequence:
     def next_domain(self, n: int) -> int:
         return (n + 1) % len(self.domains)
 
+    def to_dict(self) -> dict:
+        """JSON-serialisable form (results record their sequence)."""
+        return dict(contact_names=list(self.contact_names),
+                    domains=[dict(name=d.name, active=list(d.active), nodes=d.nodes) for d in self.domains],
+                    transitions=[dict(strike=list(t.strike), relabel=t.relabel, label=t.label)
+                                 for t in self.transitions])
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ContactSequence":
+        """Inverse of :meth:`to_dict`; errors name ``sequence``."""
+        try:
+            return cls(domains=tuple(Domain(x["name"], tuple(x["active"]), x.get("nodes")) for x in d["domains"]),
+                       transitions=tuple(Transition(tuple(x["strike"]), bool(x["relabel"]), x.get("label", ""))
+                                         for x in d["transitions"]),
+                       contact_names=tuple(d["contact_names"]))
+        except (KeyError, TypeError) as e:
+            raise ValueError(f"sequence: not a recorded contact sequence ({e!r})") from None
+
     def with_nodes(self, nodes: Sequence[int]) -> "ContactSequence":
         if len(nodes) != len(self.domains):
             raise ValueError(f"nodes: {len(self.domains)} domains need {len(self.domains)} node counts, got {tuple(nodes)!r}")

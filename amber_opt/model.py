@@ -74,13 +74,6 @@ class Relabel:
         c = np.asarray(c)
         return c[self.contact_perm] if c.ndim == 1 or c.shape[0] == len(self.contact_perm) else c[:, self.contact_perm]
 
-    @property
-    def matrix(self) -> np.ndarray:
-        """The relabelling matrix R on q (``R @ q == q(q)``)."""
-        n = len(self.q_perm)
-        R = np.zeros((n, n))
-        R[np.arange(n), self.q_perm] = 1.0
-        return R
 
 
 @dataclass
@@ -110,6 +103,10 @@ class RobotModel:
     torque_limit : np.ndarray
         |u| bound per actuator (N m).
     name : str
+    spec : dict
+        What rebuilds this model (:func:`robot_from_spec`), JSON-serialisable:
+        ``{"loader": "amber3", "total_mass": m}`` or ``{"loader": "urdf", ...}``
+        with the arguments of :meth:`from_urdf`. Results record it.
     """
 
     model: pin.Model
@@ -126,6 +123,7 @@ class RobotModel:
     torque_limit: np.ndarray
     name: str = "robot"
     urdf: str = field(default="", repr=False)
+    spec: dict = field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -217,7 +215,11 @@ class RobotModel:
         return cls(model=model, model_no_gravity=model_ng, contact_frames=tuple(contact_frames),
                    contact_frame_ids=cids, contact_body=bodies, actuated=act, relabel=relabel,
                    total_mass=float(mass), q_lower=qlo, q_upper=qhi, velocity_limit=vlim,
-                   torque_limit=tl, name=name or model.name, urdf=text)
+                   torque_limit=tl, name=name or model.name, urdf=text,
+                   spec=dict(loader="urdf", urdf=text, contact_frames=list(contact_frames),
+                             actuated_joints=list(actuated_joints), leg_swap=[list(p) for p in leg_swap],
+                             contact_swap=[list(p) for p in contact_swap], total_mass=total_mass,
+                             torque_limit=tl.tolist(), name=name))
 
     # ------------------------------------------------------------ properties
     @property
@@ -266,6 +268,11 @@ class RobotModel:
     def com(self, q: np.ndarray) -> np.ndarray:
         data = self.model.createData()
         return pin.centerOfMass(self.model, data, np.asarray(q, float))[[0, 2]].copy()
+
+    @property
+    def joint_names(self) -> list:
+        """Names of the joints after the planar base, in the order of q[3:]."""
+        return [self.model.names[j] for j in range(BASE_DOFS + 1, self.model.njoints)]
 
     def standing_hip_height(self) -> float:
         """Hip height above the soles in the zero configuration."""
@@ -321,7 +328,7 @@ def load_amber3(total_mass: float | None = amber3.PAPER_MASS) -> RobotModel:
         reports 33.4 kg; the parameter file sums to 28.181 kg). ``None`` keeps
         the file's masses.
     """
-    return RobotModel.from_urdf(
+    r = RobotModel.from_urdf(
         amber3.amber3_urdf(),
         contact_frames=amber3.CONTACT_FRAMES,
         actuated_joints=amber3.ACTUATED_JOINTS,
@@ -330,8 +337,19 @@ def load_amber3(total_mass: float | None = amber3.PAPER_MASS) -> RobotModel:
         total_mass=total_mass,
         name="amber3",
     )
+    r.spec = dict(loader="amber3", total_mass=total_mass)
+    return r
 
 
-def models_dir() -> Path:
-    """The repository's ``models/`` folder (exists in a source checkout)."""
-    return Path(__file__).resolve().parents[1] / "models"
+def robot_from_spec(spec: dict | None, total_mass: float | None = None) -> RobotModel:
+    """The RobotModel a result recorded (``RobotModel.spec``). ``spec`` None
+    (files written before results recorded their robot): AMBER 3 at ``total_mass``."""
+    if not spec:
+        return load_amber3(total_mass)
+    spec = dict(spec)
+    loader = spec.pop("loader", None)
+    if loader == "amber3":
+        return load_amber3(spec.get("total_mass"))
+    if loader == "urdf":
+        return RobotModel.from_urdf(spec.pop("urdf"), **spec)
+    raise ValueError(f"robot: unknown loader {loader!r} in the recorded robot spec")

@@ -37,20 +37,20 @@ def _save(fig, out):
 
 
 def _as_sweeps(results) -> dict:
-    """label -> SweepResult from a SweepResult, a dict, a list, or store paths."""
-    from .sweep import SweepResult, load_sweep
-    if isinstance(results, (SweepResult, str, Path)):
+    """label -> sweep result from one result, a dict or a list. A sweep result
+    is anything with ``cots()`` and ``terrain`` (:class:`amber_opt.sweep.SweepResult`);
+    stores on disk are loaded by the caller (:func:`amber_opt.sweep.load_sweep`)."""
+    def is_sweep(r):
+        return hasattr(r, "cots") and hasattr(r, "terrain")
+    if is_sweep(results):
         results = [results]
-    if isinstance(results, dict):
-        items = list(results.items())
-    else:
-        items = [(None, r) for r in results]
+    items = list(results.items()) if isinstance(results, dict) else [(None, r) for r in results]
     out = {}
     for label, r in items:
         if isinstance(r, (str, Path)):
-            r = load_sweep(r)
-        if not isinstance(r, SweepResult):
-            raise TypeError(f"results: expected SweepResults or store directories, got {type(r).__name__}")
+            raise TypeError(f"results: got the path {str(r)!r}; load a store with amber_opt.load_sweep first")
+        if not is_sweep(r):
+            raise TypeError(f"results: expected SweepResults, got {type(r).__name__}")
         out[label if label is not None else repr(r.terrain)] = r
     if not out:
         raise ValueError("results: nothing to plot")
@@ -63,7 +63,7 @@ def cot_histogram(results, out=None, bins: int = 25, cot_range=None, ncols: int 
 
     Parameters
     ----------
-    results : SweepResult, dict of label -> SweepResult, list, or store paths
+    results : SweepResult, dict of label -> SweepResult, or list of SweepResult
     out : path, optional
         File to write (.png, .svg, .pdf).
     bins : int, default 25
@@ -120,8 +120,7 @@ DOMAIN_COLORS = ("#e8eef7", "#f7efe2", "#e9f4e6", "#f5e4ec", "#eeeeee")
 
 
 def _robot(gait):
-    from .model import load_amber3
-    return load_amber3(gait.total_mass)
+    return gait.robot()
 
 
 def _domain_bands(ax, gait, labels=True):

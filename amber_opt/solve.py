@@ -14,18 +14,19 @@ in the rows' own units), so a converged gait satisfies its dynamics to 1e-6.
 """
 from __future__ import annotations
 
-import dataclasses
-import json
 import time
 import traceback
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from .model import RobotModel, load_amber3
+from .hermite_simpson import cost_of_transport
+from .model import RobotModel
 from .nlp import GaitNLP
-from .terrain import Flat, Ramp, Terrain, as_terrain
+from .result import GaitResult
+from .terrain import Flat, as_terrain, terrain_from_repr
+
+__all__ = ["solve_gait", "GaitResult", "build_result", "physical_cot", "DEFAULT_IPOPT", "STATUS_TEXT",
+           "terrain_from_repr"]
 
 DEFAULT_IPOPT = dict(
     hessian_approximation="limited-memory",
@@ -50,129 +51,6 @@ STATUS_TEXT = {
     -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
     -102: "Insufficient_Memory", -199: "Internal_Error",
 }
-
-
-def terrain_from_repr(text: str) -> Terrain:
-    """Recreate a terrain from its repr (results and sweep stores record it)."""
-    from . import terrain as T
-    allowed = {k: getattr(T, k) for k in dir(T) if isinstance(getattr(T, k), type)}
-    return as_terrain(eval(text, {"__builtins__": {}}, allowed))  # noqa: S307 (restricted names)
-
-
-@dataclass
-class GaitResult:
-    """One solve: status, figures, trajectories (at every node, domain by domain)."""
-
-    success: bool
-    status: str
-    status_code: int
-    iterations: int
-    solve_time: float
-    max_violation: float
-    cot: float
-    step_time: float
-    step_length: float
-    speed: float
-    dt: np.ndarray
-    seed: int | None
-    terrain: Terrain
-    nodes: tuple
-    total_mass: float
-    x: np.ndarray
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    u: np.ndarray
-    contact_forces: np.ndarray
-    domain: np.ndarray
-    settings: dict = field(default_factory=dict)
-    cot_objective: float = float("nan")
-    ipopt_options: dict = field(default_factory=dict)
-    stats: dict = field(default_factory=dict)
-    error: str | None = None
-    durations: np.ndarray | None = None
-
-    # ----------------------------------------------------------- persistence
-    _ARRAYS = ("dt", "x", "t", "q", "v", "a", "u", "contact_forces", "domain", "durations")
-
-    def save(self, path, extra: dict | None = None, trajectories: bool = True) -> Path:
-        """Write ``path`` (.npz) atomically: arrays plus a JSON header with everything else.
-
-        ``extra``: more JSON header entries (a sweep's record and parameters);
-        ``trajectories=False`` keeps the figures only (failed sweep runs)."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
-        meta = dict(extra or {})
-        meta.update({k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
-                                                   "max_violation", "cot", "cot_objective", "step_time", "step_length",
-                                                   "speed", "seed", "total_mass", "settings", "ipopt_options", "stats",
-                                                   "error")})
-        meta["terrain"] = repr(self.terrain)
-        meta["nodes"] = list(self.nodes)
-        from ._version import __version__
-        meta["version"] = __version__
-        arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
-                  if trajectories else {})
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
-        tmp.replace(path)
-        return path
-
-    @classmethod
-    def load(cls, path) -> "GaitResult":
-        path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"path: no such gait file {str(path)!r}")
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {k: z[k] for k in cls._ARRAYS if k in z}
-        names = {f.name for f in dataclasses.fields(cls)}
-        if "q" not in arrays:
-            raise ValueError(f"path: {str(path)!r} holds no trajectories (a sweep keeps them for converged "
-                             f"runs only; status {meta.get('status')!r})")
-        meta = {k: v for k, v in meta.items() if k in names}  # sweep files carry more
-        meta["terrain"] = terrain_from_repr(meta["terrain"])
-        meta["nodes"] = tuple(meta["nodes"])
-        return cls(**meta, **arrays)
-
-    def summary(self) -> str:
-        dt = ", ".join(f"{d:.4g}" for d in self.dt)
-        lines = [
-            f"status        {self.status} ({self.status_code}){'' if self.success else '  [NOT CONVERGED]'}",
-            f"terrain       {self.terrain!r}   nodes {tuple(self.nodes)}   seed {self.seed}",
-            f"COT           {self.cot:.4f}",
-            f"speed         {self.speed:.3f} m/s   step length {self.step_length:.3f} m   step time {self.step_time:.3f} s",
-            f"dt            [{dt}] s",
-            f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",
-            f"solve         {self.solve_time:.1f} s, {self.iterations} iterations, max violation {self.max_violation:.2e}",
-        ]
-        return "\n".join(l for l in lines if l)
-
-    def plot(self, kind: str = "joints", out=None, **kw):
-        """A figure of this gait (``amber_opt.plots``): joints | phase | tiles | forces."""
-        from .plots import plot_gait
-        return plot_gait(self, kind, out=out, **kw)
-
-    def export(self, out, rate: float = 1000.0):
-        """Resampled trajectories for a controller (``amber_opt.export``), .csv or .json."""
-        from .export import export
-        return export(self, out, rate=rate)
-
-    def __repr__(self):
-        return (f"GaitResult(success={self.success}, status={self.status!r}, cot={self.cot:.4g}, "
-                f"speed={self.speed:.3g}, step_time={self.step_time:.3g}, terrain={self.terrain!r})")
-
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    return repr(o)
 
 
 class _Callbacks:
@@ -271,7 +149,7 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     guess : {"rand", "uniform"}
         Kind of random guess (:meth:`GaitNLP.random_guess`).
     scaling : bool or str
-        Use :meth:`GaitNLP.scaling` (IPOPT user scaling): True or "basic", "band";
+        Use :meth:`GaitNLP.scaling` (IPOPT user scaling): True or "basic";
         False for IPOPT's own gradient-based scaling.
     progress : callable(iter, obj, inf_pr, inf_du), optional
     stages : list of dict, optional
@@ -382,20 +260,20 @@ def physical_cot(nlp: GaitNLP, x) -> float:
     s_i >= |u_i v_i|, equal to it at an exact optimum and slightly above it at a
     finite tolerance; ``GaitResult.cot`` is this physical value."""
     L, r = nlp.layout, nlp.robot
-    X = L.node_view(np.asarray(x, float))
-    P = np.abs(X[:, L.sl_u] * X[:, L.sl_v][:, r.actuated]).sum(axis=1)
-    dt = np.asarray(x)[L.dt_idx][L.node_domain]
-    E = float(np.sum(nlp.simpson_factors * dt * P))
+    x = np.asarray(x, float)
+    X = L.node_view(x)
     g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]
     d = r.com(X[g1, L.sl_q])[0] - r.com(X[g0, L.sl_q])[0]
-    return E / (r.weight * d) if d > 0 else float("nan")
+    if not d > 0:
+        return float("nan")
+    return cost_of_transport(X[:, L.sl_u], X[:, L.sl_v][:, r.actuated], x[L.dt_idx], nlp.nodes, r.weight, d)
 
 
 def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solve_time, seed,
                  ipopt_options=None, stats=None) -> GaitResult:
     """Turn a solution vector of ``nlp`` into a GaitResult."""
     x = np.asarray(x, float)
-    L, r = nlp.layout, nlp.robot
+    r = nlp.robot
     g = nlp.constraints_all(x)
     cl, cu = nlp.bounds_all()
     viol = np.maximum(0, np.maximum(cl - g, g - cu))
@@ -426,4 +304,5 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
         dt=np.array([D["dt"] for D in U]), seed=seed, terrain=nlp.terrain, nodes=tuple(nlp.nodes),
         total_mass=r.total_mass, x=x, t=np.concatenate(t_list), q=q, v=v, a=a, u=u, contact_forces=F,
         domain=np.concatenate(dom), settings=nlp.settings.as_dict(), ipopt_options=dict(ipopt_options or {}),
-        stats=dict(stats or {}), durations=np.array(durations))
+        stats=dict(stats or {}), durations=np.array(durations), sequence=nlp.seq.to_dict(),
+        robot_spec=dict(r.spec) if r.spec else None)

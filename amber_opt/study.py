@@ -34,7 +34,7 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
 
     Each terrain's sweep is stored in ``store/<terrain>`` (base seed 0).
     """
-    from .solve import GaitResult
+    from .result import GaitResult
     from .sweep import sweep
     from .terrain import parse_terrain
     from .verify import verify

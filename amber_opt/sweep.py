@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .terrain import as_terrain
+from .terrain import as_terrain, terrain_from_repr
 
 #: the fields of every per-run record (public: SweepResult.table() rows)
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
@@ -63,10 +63,12 @@ def _solve_run(params: dict, i: int):
     """Worker entry point: build the NLP here, solve run i, return (i, GaitResult or error)."""
     for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(k, "1")
-    from .solve import solve_gait, terrain_from_repr
+    from .solve import solve_gait
     if os.environ.get("AMBER_OPT_TEST_CRASH_RUN") == str(i):  # fault injection for the test suite
         os._exit(3)
     try:
+        if os.environ.get("AMBER_OPT_TEST_RAISE_RUN") == str(i):
+            raise RuntimeError("fault injected by the test suite")
         g = solve_gait(terrain_from_repr(params["terrain"]), seed=run_seed(params["seed"], i),
                        nodes=tuple(params["nodes"]), ipopt_options=dict(params["ipopt_options"]),
                        guess=params["guess"], **params["settings"])
@@ -127,7 +129,7 @@ class SweepResult:
         r = min(ok, key=lambda r: r["cot"])
         if self.store is None:
             return self.extra.get("gaits", {}).get(r["index"])
-        from .solve import GaitResult
+        from .result import GaitResult
         return GaitResult.load(_run_path(self.store, r["index"]))
 
     def table(self) -> list:
@@ -225,7 +227,6 @@ def load_sweep(store) -> SweepResult:
         raise FileNotFoundError(f"store: no sweep in {str(store)!r} (sweep.json missing)")
     params = json.loads(man.read_text())
     recs = _load_store(store, params)
-    from .solve import terrain_from_repr
     return SweepResult(terrain_from_repr(params["terrain"]), params, [recs[i] for i in sorted(recs)], store)
 
 
@@ -339,6 +340,23 @@ def _run_on(executor, params, todo, finish):
         raise
 
 
+def _exit_with_parent(parent: int, period: float = 1.0):
+    """Pool worker initializer: a daemon thread ends this process when its
+    parent is gone (a sweep killed hard leaves no worker behind)."""
+    import threading
+
+    def watch():
+        while True:
+            time.sleep(period)
+            if os.getppid() != parent:
+                os._exit(0)
+    threading.Thread(target=watch, daemon=True, name="amber-opt-parent-watch").start()
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(workers, initializer=_exit_with_parent, initargs=(os.getpid(),))
+
+
 def _run_local(params, todo, finish, workers):
     """Process pool; a broken pool is rebuilt, suspects are retried alone."""
     pending = list(todo)
@@ -346,14 +364,14 @@ def _run_local(params, todo, finish, workers):
     while pending or suspects:
         if suspects:  # one at a time, so a crash names its run
             i = suspects.pop(0)
-            with ProcessPoolExecutor(1) as ex:
+            with _pool(1) as ex:
                 try:
                     _, g, err = ex.submit(_solve_run, params, i).result()
                     finish(i, g, err)
                 except BrokenProcessPool as e:
                     finish(i, None, f"the worker process died while solving this run ({e})", "Worker_Crashed")
             continue
-        ex = ProcessPoolExecutor(min(workers, len(pending)))
+        ex = _pool(min(workers, len(pending)))
         futs = {ex.submit(_solve_run, params, i): i for i in pending}
         pending = []
         finished = set()

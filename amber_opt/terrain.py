@@ -388,3 +388,9 @@ def as_terrain(t) -> Terrain:
     if isinstance(t, Terrain):
         return t
     raise TypeError(f"terrain: expected a Terrain (Flat(), Ramp(alpha), Stairs(h)), got {t!r}")
+
+
+def terrain_from_repr(text: str) -> Terrain:
+    """Recreate a terrain from its repr (results and sweep stores record it)."""
+    allowed = {k: v for k, v in globals().items() if isinstance(v, type)}
+    return as_terrain(eval(text, {"__builtins__": {}}, allowed))  # noqa: S307 (restricted names)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import load_amber3
+from .hermite_simpson import hermite, mechanical_energy
 from .terms import NodeTerms
 
 
@@ -61,16 +61,6 @@ class Report:
         return "\n".join(str(c) for c in self.checks) + f"\n{'all checks passed' if self.ok else 'SOME CHECKS FAILED'}"
 
 
-def hermite(q0, v0, q1, v1, h, s):
-    """Cubic Hermite of q on [0, h] at fractions s (shape (S,)); returns (S, nq)."""
-    s = np.asarray(s)[:, None]
-    h00 = 2 * s**3 - 3 * s**2 + 1
-    h10 = s**3 - 2 * s**2 + s
-    h01 = -2 * s**3 + 3 * s**2
-    h11 = s**3 - s**2
-    return h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
-
-
 def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penetration_tol: float | None = None,
            drift_tol: float | None = None, cot_rtol: float = 0.01, periodic_tol: float = 1e-6) -> Report:
     """Check a GaitResult; returns a :class:`Report` (``report.ok``).
@@ -87,11 +77,10 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
     vband = s.get("band_velocity", 0.0) if s.get("transcription") == "index1" else 0.0
     durs = gait.durations if gait.durations is not None else np.array([gait.step_time])
     slide_tol = drift_tol + vband * float(np.max(durs))
-    from .hybrid import heel_toe_walking
-    robot = robot if robot is not None else load_amber3(gait.total_mass)
+    robot = robot if robot is not None else gait.robot()
     T = NodeTerms(robot)
     terrain = gait.terrain
-    seq = heel_toe_walking().with_nodes(gait.nodes)
+    seq = gait.contact_sequence()
     M = len(gait.t)
     # dynamics at every node
     dyn = 0.0
@@ -145,14 +134,7 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
     per = float(np.abs(dq[1:]).max())
     checks.append(Check("periodicity (q)", per, periodic_tol, per <= periodic_tol, ""))
     # COT recomputed by Simpson's rule on |u v|
-    P = np.abs(gait.u * gait.v[:, robot.actuated]).sum(axis=1)
-    E = 0.0
-    for n in range(len(gait.nodes)):
-        idx = np.arange(starts[n], starts[n + 1])
-        Mn = len(idx)
-        c = np.where(np.arange(Mn) % 2 == 1, 2 / 3, 1 / 3)
-        c[0] = c[-1] = 1 / 6
-        E += float(np.sum(c * gait.dt[n] * P[idx]))
+    E = mechanical_energy(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes)
     d = robot.com(q1)[0] - robot.com(q0)[0]
     cot = E / (robot.weight * d)
     rel = abs(cot - gait.cot) / max(abs(gait.cot), 1e-12)

@@ -31,13 +31,6 @@ def single_thread_env():
 
 
 def parse_kv(items) -> dict:
-    """KEY=VALUE strings to a dict (values as Python literals where they parse)."""
-    import ast
-    out = {}
-    for it in items or []:
-        k, _, v = it.partition("=")
-        try:
-            out[k] = ast.literal_eval(v)
-        except Exception:
-            out[k] = v
-    return out
+    """KEY=VALUE strings to a dict (the CLI's parser, one implementation)."""
+    from amber_opt.cli import parse_kv as _parse
+    return _parse(items, "--set/--ipopt")

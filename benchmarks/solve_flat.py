@@ -51,7 +51,7 @@ def main(argv=None):
     p.add_argument("--ipopt", nargs="*", default=[], help="IPOPT options key=value")
     p.add_argument("--tag", default="default")
     p.add_argument("--terrain", default="flat", help="flat | ramp:ALPHA | stairs:H[,W[,PROFILE]]")
-    p.add_argument("--scaling", default="basic", help="basic | band | none")
+    p.add_argument("--scaling", default="basic", help="basic | none")
     p.add_argument("--stage", nargs="*", default=[], action="append",
                    help="a preliminary stage: settings key=value (repeat --stage for more)")
     a = p.parse_args(argv)

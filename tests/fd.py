@@ -1,11 +1,15 @@
-"""Central-difference helpers shared by the tests (Crocoddyl-style step)."""
+"""Central-difference helpers shared by the tests: one step rule and one
+tolerance for every finite-difference check (Crocoddyl-style step)."""
 import numpy as np
 
 EPS = np.finfo(float).eps
+#: the error a central difference may leave, relative to max(1, |row|)
+FD_TOL = 1e-6
 
 
 def step(x):
-    return np.sqrt(2 * EPS) * np.maximum(1.0, np.abs(x)) * 10
+    """Central-difference step for each entry of x: 10 sqrt(2 eps) max(1, |x|) (about 2e-7)."""
+    return np.sqrt(2 * EPS) * np.maximum(1.0, np.abs(np.asarray(x, float))) * 10
 
 
 def jac_fd(fun, x):

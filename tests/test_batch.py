@@ -87,7 +87,9 @@ def test_evaluator_matches_node_terms():
         for k, r in dict(res=T.res, dq=T.d_q, dv=T.d_v, da=T.d_a, pos=T.pos, J=T.J, vel=T.vel, dvel=T.dvel_dq,
                          acc=T.acc, dacc_q=T.dacc_dq, dacc_v=T.dacc_dv).items():
             assert_close(getattr(E, k)[g], r, rtol=1e-12, atol=1e-10, what=k)
-        dl = nlp._dlam_point(T.d_f).transpose(1, 0, 2)        # (nv, nc, 3)
+        # d f_world / d (lam_n, lam_x-, lam_x+) = (n, -t, t)
+        dF = np.stack([nlp.nvec, -nlp.t, nlp.t], axis=1)
+        dl = (T.d_f @ dF).transpose(1, 0, 2)                   # (nv, nc, 3)
         assert_close(E.dlam[g], dl, rtol=1e-12, atol=1e-10, what="dlam")
     # the values-only call gives the same values
     E2 = nlp.evaluator(x + 0.0, deriv=False)

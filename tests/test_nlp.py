@@ -5,7 +5,7 @@ import scipy.sparse as sp
 
 from amber_opt import Flat, GaitNLP, Ramp
 from amber_opt.hybrid import ACTIVE, GUARD, INACTIVE, forefoot_walking
-from fd import jac_fd
+from fd import FD_TOL, jac_fd, step
 
 SMALL = (3, 3, 3, 3)
 
@@ -24,10 +24,10 @@ def dense_jac(nlp, x):
 def check_jacobian(nlp, x, cols=None):
     A = dense_jac(nlp, x)
     cols = np.arange(nlp.n) if cols is None else cols
-    h = 1e-6
+    h = step(x)
     D = np.zeros((nlp.m_all, len(cols)))
     for j, i in enumerate(cols):
-        e = np.zeros(nlp.n); e[i] = h * max(1.0, abs(x[i]))
+        e = np.zeros(nlp.n); e[i] = h[i]
         D[:, j] = (nlp.constraints_all(x + e) - nlp.constraints_all(x - e)) / (2 * e[i])
     r, c = nlp.jacobianstructure_all()
     pat = np.zeros((nlp.m_all, nlp.n), bool); pat[r, c] = True
@@ -37,9 +37,9 @@ def check_jacobian(nlp, x, cols=None):
     for blk in nlp.blocks:
         o0, o1 = nlp.row_offsets[blk.name]
         if o1 > o0:
-            assert err[o0:o1].max() < 1e-6, f"{blk.name} ({blk.equation}): FD error {err[o0:o1].max():.2e}"
+            assert err[o0:o1].max() < FD_TOL, f"{blk.name} ({blk.equation}): FD error {err[o0:o1].max():.2e}"
     outside = np.abs(D[~pat[:, cols]]) / np.broadcast_to(rowscale, (nlp.m_all, len(cols)))[~pat[:, cols]]
-    assert outside.size == 0 or outside.max() < 1e-6, f"FD nonzero outside the pattern: {outside.max():.2e}"
+    assert outside.size == 0 or outside.max() < FD_TOL, f"FD nonzero outside the pattern: {outside.max():.2e}"
     # what IPOPT sees is the bounded subset, consistently
     r2, c2 = nlp.jacobianstructure()
     B = sp.coo_matrix((nlp.jacobian(x), (r2, c2)), shape=(nlp.m, nlp.n)).toarray()
@@ -81,8 +81,14 @@ def test_jacobian_fd_literal_and_ramp():
 def test_pattern_fixed_and_unique(small):
     r, c = small.jacobianstructure()
     assert len(set(zip(r.tolist(), c.tolist()))) == len(r), "duplicate (row, col) pairs"
-    r2, c2 = small.jacobianstructure()
+    # a second problem built from scratch has the same pattern (nothing depends on state)
+    r2, c2 = GaitNLP(Flat(), nodes=small.nodes).jacobianstructure()
     assert np.array_equal(r, r2) and np.array_equal(c, c2)
+    # every row IPOPT sees has an entry, and block row ranges tile the full rows
+    assert np.array_equal(np.unique(r), np.arange(small.m))
+    spans = sorted(small.row_offsets.values())
+    assert spans[0][0] == 0 and spans[-1][1] == small.m_all
+    assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))
     assert len(small.jacobian(small.random_guess(0))) == len(small.jacobian(small.random_guess(1))) == len(r)
     assert r.max() < small.m and c.max() < small.n
     ra, ca = small.jacobianstructure_all()

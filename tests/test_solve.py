@@ -20,7 +20,7 @@ def test_contract_fields(gait):
     assert gait.dt.shape == (4,) and gait.nodes == SMALL and gait.total_mass == pytest.approx(33.4)
     assert gait.step_time == pytest.approx(gait.t[-1] - gait.t[0])
     assert gait.speed == pytest.approx(gait.step_length / gait.step_time)
-    assert gait.cot > 0 and gait.seed == 5 and isinstance(gait.terrain, _Flat)
+    assert gait.cot > 0 and gait.seed == 6 and isinstance(gait.terrain, _Flat)
     # a domain's first node shares the previous domain's last time; even spacing inside
     starts = np.r_[0, np.cumsum(SMALL)]
     for n in range(1, 4):
@@ -146,3 +146,27 @@ def test_structured_guess_is_consistent():
     assert np.abs(g[o0:o1]).max() < 1e-2  # q, v, a are derivatives of one smooth motion
     o0, o1 = nlp.row_offsets["periodic"]
     assert np.abs(g[o0:o0 + 8]).max() < 1e-9  # the end posture is the relabelled start
+
+
+def _broken(gait, how):
+    import copy
+    g = copy.deepcopy(gait)
+    if how == "penetration":
+        g.q[:, 1] -= 0.005                       # the whole gait 5 mm lower
+    elif how == "friction cone excess":
+        k = int(np.argmax(np.abs(g.contact_forces[..., 1]).max(axis=1)))
+        c = int(np.argmax(np.abs(g.contact_forces[k, :, 1])))
+        g.contact_forces[k, c, 0] = 2.0 * abs(g.contact_forces[k, c, 1])   # |Ft| = 2 Fn > mu Fn
+    elif how == "periodicity (q)":
+        g.q[-1, 4] += 0.01
+    elif how == "COT recomputed (rel)":
+        g.cot *= 1.5
+    return g
+
+
+@pytest.mark.parametrize("check", ["penetration", "friction cone excess", "periodicity (q)", "COT recomputed (rel)"])
+def test_verify_catches_each_defect(gait, check):
+    """Each check fails on a gait broken in its own way (and the intact gait passes it)."""
+    assert verify(gait)[check].passed
+    rep = verify(_broken(gait, check))
+    assert not rep[check].passed and not rep.ok

@@ -11,9 +11,9 @@ from amber_opt import Flat, GaitResult, Ramp, sweep
 from amber_opt.sweep import StoreMismatch, _solve_run, run_seed
 
 TINY = (5, 5, 5, 3)
-# 60 iterations: some runs converge, some stop at the limit; either way a
-# deterministic record, and each run takes about a second
-FAST = dict(nodes=TINY, ipopt_options={"max_iter": 60}, progress=False)
+# 230 iterations: runs 0, 2, 3, 4 converge (212-221 iterations, measured), run 1
+# stops at the limit (it needs 261); either way a deterministic record, about 3 s a run
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 230}, progress=False)
 
 
 def _key(rec):
@@ -61,8 +61,8 @@ def test_resume_solves_only_missing_runs(tmp_path):
             with pytest.raises(ValueError, match="no trajectories"):
                 GaitResult.load(path)
     best = d.best()
-    if d.converged:
-        assert isinstance(best, GaitResult) and best.cot == pytest.approx(min(d.cots))
+    assert d.converged, "FAST runs of seeds 0-4 are expected to converge in part"
+    assert isinstance(best, GaitResult) and best.cot == pytest.approx(min(d.cots))
 
 
 def test_same_results_with_one_and_two_workers(tmp_path):
@@ -95,9 +95,17 @@ def test_bad_arguments_name_the_field(tmp_path, kw, field):
         sweep(Flat(), **args)
 
 
-def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path):
-    # an IPOPT option of the wrong kind makes every solve fail cleanly; a Python
-    # error in the worker (bad settings reaching it) is recorded, not raised
+def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    # a Python error inside run 1 (fault injection) is recorded with its traceback;
+    # runs 0 and 2 are solved and stored as usual
+    monkeypatch.setenv("AMBER_OPT_TEST_RAISE_RUN", "1")
+    with ThreadPoolExecutor(2) as ex:
+        r = sweep(Flat(), n=3, seed=0, store=tmp_path / "s", executor=ex, **FAST)
+    recs = {rec["index"]: rec for rec in r.records}
+    assert recs[1]["status"] == "Python_Exception" and "fault injected" in recs[1]["error"]
+    assert all(recs[i]["status"] != "Python_Exception" and recs[i]["iterations"] > 0 for i in (0, 2))
+    assert len(list((tmp_path / "s").glob("run_*.npz"))) == 3
+    # the worker entry point itself: a bad guess kind is an error, not an exception
     params = dict(terrain="Flat()", seed=0, nodes=list(TINY), guess="no-such-guess", settings={}, ipopt_options={})
     i, g, err = _solve_run(params, 0)
     assert g is None and "guess" in err
@@ -152,3 +160,48 @@ def test_interrupted_runs_are_not_stored(tmp_path, monkeypatch):
     monkeypatch.setattr(S, "_solve_run", real)
     r = sweep(Flat(), n=3, seed=0, store=store, executor=ThreadPoolExecutor(1), **FAST)
     assert r.solved_now == 1 and r.n == 3
+
+
+def _children(pid):
+    """PIDs whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as fh:
+                    if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(int(d))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc")
+def test_workers_exit_when_the_sweep_is_killed_hard(tmp_path):
+    """kill -9 of the parent: its pool workers notice and exit (they used to wait forever)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    p = subprocess.Popen([sys.executable, "-m", "amber_opt.cli", "sweep", "--terrain", "flat", "--n", "8",
+                          "--store", str(tmp_path / "runs"), "--nodes", "5,5,5,3", "--ipopt", "max_iter=400",
+                          "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 60
+        kids = []
+        while time.time() < deadline and len(kids) < 2:
+            time.sleep(0.2)
+            kids = _children(p.pid)
+        assert len(kids) >= 2, "the sweep never started its workers"
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+        deadline = time.time() + 15
+        alive = kids
+        while time.time() < deadline and alive:
+            time.sleep(0.5)
+            alive = [k for k in alive if os.path.exists(f"/proc/{k}") and
+                     open(f"/proc/{k}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+        assert not alive, f"workers {alive} outlived their parent"
+    finally:
+        if p.poll() is None:
+            p.kill()

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from amber_opt import Flat, GaitNLP, Ramp, Stairs
-from amber_opt.solve import terrain_from_repr
+from amber_opt.terrain import terrain_from_repr
+from fd import FD_TOL, step
 from amber_opt.terrain import parse_terrain
 from test_nlp import SMALL, check_jacobian
 
@@ -36,12 +37,12 @@ def _points(terrain, seed, n=40):
 def test_distance_gradient_fd(terrain, seed):
     px, pz = _points(terrain, seed)
     gx, gz = terrain.distance_grad(px, pz)
-    h = 1e-7
-    fx = (terrain.distance(px + h, pz) - terrain.distance(px - h, pz)) / (2 * h)
-    fz = (terrain.distance(px, pz + h) - terrain.distance(px, pz - h)) / (2 * h)
+    hx, hz = step(px), step(pz)
+    fx = (terrain.distance(px + hx, pz) - terrain.distance(px - hx, pz)) / (2 * hx)
+    fz = (terrain.distance(px, pz + hz) - terrain.distance(px, pz - hz)) / (2 * hz)
     scale = max(1.0, np.abs(gx).max())
-    assert np.abs(gx - fx).max() < 1e-6 * scale
-    assert np.abs(gz - fz).max() < 1e-6
+    assert np.abs(gx - fx).max() < FD_TOL * scale
+    assert np.abs(gz - fz).max() < FD_TOL
 
 
 @pytest.mark.parametrize("terrain", TERRAINS, ids=repr)
@@ -150,12 +151,12 @@ def test_stairs_bad_input(kw, field):
         Stairs(**kw)
 
 
-@pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 1), (Stairs(0.08), 8)], ids=repr)
+@pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 3), (Stairs(0.08), 6)], ids=repr)
 def test_solved_gait_verifies_on_terrain(terrain, seed):
     """Seeds measured to converge and verify at (9, 9, 9, 3); dynamics, no penetration of the sloped
-    surface or the real steps (soles included), COT recomputed. At these coarse nodes few gaits
-    verify (measured with the current defaults: Ramp(0.2) seeds 1, 2 of 0-5; Stairs(0.08) seed 8 of
-    0-11, the others failing by between-node drift or penetration of 0.1-0.4 mm)."""
+    surface or the real steps (soles included), COT recomputed. At these coarse nodes (0.1 s between
+    nodes in D2) not every gait verifies (measured with the current defaults, seeds 0-9: Ramp(0.2)
+    6 of 7 converged, Stairs(0.08) 6 of 7; the others dip 0.2-0.7 mm between the clearance samples)."""
     from amber_opt import solve_gait, verify
     g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0))
     assert g.success, g.summary()

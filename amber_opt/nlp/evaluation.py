@@ -93,6 +93,38 @@ class EvalData:
     gcom_last: np.ndarray | None = None
 
 
+def structural_masks(robot, terms, t, nvec, probes=4) -> dict:
+    """Structural nonzeros of the per-node derivatives, from seeded random
+    states (``terms`` a NodeTerms with accelerations): the blocks' patterns
+    are built from these once. Keys: ``dq, dv, da, du (nv, nv|nu)`` of the
+    dynamics residual, ``dlam (nv, 3 nc)``, ``J, dvel_dq, dacc_dq, dacc_dv
+    (nc, nv)`` (any of x, z), ``imp_dq (nv, nv)`` of the impact residual,
+    ``com (nv,)`` of the COM x."""
+    r, T = robot, terms
+    rng = np.random.default_rng(12345)
+    nv, nc = r.nv, r.nc
+    shapes = dict(dq=(nv, nv), dv=(nv, nv), da=(nv, nv), dlam=(nv, 3 * nc), J=(nc, nv), dvel_dq=(nc, nv),
+                  imp_dq=(nv, nv), com=(nv,), dacc_dq=(nc, nv), dacc_dv=(nc, nv))
+    mk = {k: np.zeros(sh, bool) for k, sh in shapes.items()}
+    dF = np.stack([nvec, -t, t], axis=1)  # d f_world / d (lam_n, lam_x-, lam_x+)
+    for _ in range(probes):
+        q = rng.uniform(-1, 1, r.nq); v = rng.normal(size=nv); a = rng.normal(size=nv)
+        u = rng.normal(size=r.nu); f = rng.normal(size=(nc, 2)) * 50
+        T.calc(q, v, a, u, f)
+        mk["dq"] |= T.d_q != 0; mk["dv"] |= T.d_v != 0; mk["da"] |= T.d_a != 0
+        for c in range(nc):
+            mk["dlam"][:, 3 * c:3 * c + 3] |= (T.d_f[c] @ dF) != 0
+            mk["J"][c] |= np.any(T.J[c] != 0, axis=0)
+            mk["dvel_dq"][c] |= np.any(T.dvel_dq[c] != 0, axis=0)
+            mk["dacc_dq"][c] |= np.any(T.dacc_dq[c] != 0, axis=0)
+            mk["dacc_dv"][c] |= np.any(T.dacc_dv[c] != 0, axis=0)
+        _, dq, _, _ = T.impact(q, rng.normal(size=nv), {c: rng.normal(size=2) for c in range(nc)})
+        mk["imp_dq"] |= dq != 0
+        mk["com"] |= T.com_x(q)[1] != 0
+    mk["du"] = r.B != 0
+    return mk
+
+
 class Evaluator:
     """Fills :class:`EvalData` for a problem's layout.
 
@@ -120,7 +152,7 @@ class Evaluator:
         m = robot.model
         self.model, self.data = m, m.createData()
         L = layout
-        N, nv, nc, nu = L.N, robot.nv, robot.nc, robot.nu
+        N, nv, nc = L.N, robot.nv, robot.nc
         P = 0 if midpoints is None else len(midpoints.pairs)
         self._gather = L.node_off[:, None] + np.arange(L.node_size)[None, :]
         E = EvalData(N=N, P=P, nv=nv, nc=nc)

@@ -41,6 +41,9 @@ def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
     q0[2] = rng.uniform(*np.clip(np.array(s.pitch_range) * 0.5, -0.1, 0.1))
     front = [rng.uniform(-0.5, -0.15), rng.uniform(0.0, 0.2), rng.uniform(-0.2, 0.1)]
     back = [rng.uniform(0.1, 0.45), rng.uniform(0.05, 0.4), rng.uniform(0.0, 0.4)]
+    if r.nq != 9:
+        raise ValueError(f"robot: the structured guess knows two 3-joint legs (nq = 9), got nq = {r.nq}; "
+                         "use guess='rand' or 'uniform'")
     q0[3:6] = front
     q0[6:9] = back
     q1 = r.relabel.q(q0)
@@ -63,8 +66,11 @@ def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
     Q[:, 0] = q0[0] + t * d
     V[:, 0] = d / T
     A[:, 0] = 0.0
-    knee = 7  # swing knee (right) in AMBER's ordering
-    if r.nq == 9:
+    # the swing knee bends: the knee of the leg the relabelling swaps with the
+    # stance knee (the first knee in the model), found by name
+    knees = [i for i, n in enumerate(r.joint_names, start=3) if "knee" in n]
+    if knees:
+        knee = int(r.relabel.q_perm[knees[0]])
         Q[:, knee] += bump * b
         V[:, knee] += bump * db / T
         A[:, knee] += bump * ddb / T**2
@@ -96,4 +102,28 @@ def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
         X[g, L.sl_gam] = (T_.vel @ R.T).ravel()
     x[L.node_off[:, None] + np.arange(L.node_size)[None, :]] = X
     x[L.d_idx] = r.com(Q[-1])[0] - r.com(Q[0])[0]
+    return np.clip(x, lb, ub)
+
+
+def random_guess(nlp, seed: int = 0, kind: str = "rand") -> np.ndarray:
+    """A random initial guess inside the bounds, from a recorded seed.
+
+    ``kind="rand"``: every variable drawn as MATLAB's ``rand()`` would, U[0, 1),
+    then clipped into its bounds (the paper's study, Sec. V-C).
+    ``kind="uniform"``: uniform over each variable's bound box, with
+    infinite or wide bounds narrowed to a typical range.
+    ``kind="structured"``: random but consistent (:mod:`amber_opt.nlp.guess`).
+    """
+    rng = np.random.default_rng(seed)
+    lb, ub = nlp.lb, nlp.ub
+    if kind == "rand":
+        x = rng.random(nlp.n)
+    elif kind == "structured":
+        return structured_guess(nlp, rng)
+    elif kind == "uniform":
+        lo = np.where(np.isfinite(lb), lb, -1.0)
+        hi = np.where(np.isfinite(ub), ub, 1.0)
+        x = lo + rng.random(nlp.n) * (hi - lo)
+    else:
+        raise ValueError(f"kind: expected 'rand', 'uniform' or 'structured', got {kind!r}")
     return np.clip(x, lb, ub)

@@ -2,8 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
-from typing import Sequence
+from dataclasses import dataclass
 
 TRANSCRIPTIONS = ("endpoint", "literal", "index1")
 
@@ -37,7 +36,7 @@ class Settings:
     dt_bounds : (float, float), default (1e-5, 0.5)
         The paper's bounds on every time step dt_n (s).
     transcription : str, default "index1"
-        Which contact rows are imposed (see :mod:`amber_opt.nlp.contact`):
+        Which contact rows are imposed (see :mod:`amber_opt.nlp.schedule`):
         ``"endpoint"`` (position and velocity at the ends of every
         Hermite-Simpson interval, rows implied by other rows left free) or
         ``"literal"`` (position and velocity at every node, as Eq. 13 reads) or

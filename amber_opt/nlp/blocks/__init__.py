@@ -1,0 +1,29 @@
+"""Constraint blocks, one module per family of the paper's equations.
+
+=================  ==========================================  ==================
+module             blocks                                      equations
+=================  ==========================================  ==================
+``collocation``    :class:`Collocation`                        Eq. 3
+``dynamics``       :class:`Dynamics`, :class:`ContactAcceleration`  Eq. 4
+``power``          :class:`PowerSplit`, :class:`PowerSlack`    Eqs. 9-11
+``contact``        :class:`FrictionCone`, :class:`ContactDistance`,
+                   :class:`ContactVelocity`                    Eqs. 13-16
+``clearance``      :class:`MidpointDistance`, :class:`SoleClearance`  Eq. 16 between nodes
+``transition``     :class:`Transition`, :class:`Anchor`        Eqs. 7-8
+=================  ==========================================  ==================
+
+Every block follows :class:`~.base.Block`: pattern and row count fixed at
+construction, ``bounds(schedule, settings)``, ``scale(weight)``,
+``values(E)``, ``jac(E)``. The problem only stacks them.
+"""
+from .base import Block
+from .clearance import MidpointDistance, SoleClearance
+from .collocation import Collocation
+from .contact import ContactDistance, ContactVelocity, FrictionCone
+from .dynamics import ContactAcceleration, Dynamics
+from .power import PowerSlack, PowerSplit
+from .transition import Anchor, Transition
+
+__all__ = ["Block", "Collocation", "Dynamics", "ContactAcceleration", "PowerSlack", "PowerSplit",
+           "FrictionCone", "ContactDistance", "ContactVelocity", "MidpointDistance", "SoleClearance",
+           "Transition", "Anchor"]

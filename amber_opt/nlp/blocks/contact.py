@@ -1,0 +1,165 @@
+"""Eqs. 13-16: the generalized contact constraints at the nodes.
+
+Every block here has the same rows at every node of every domain; the
+contact mode of a point (active, inactive, guard) only changes the bounds
+each block reads from the compiled :class:`~amber_opt.nlp.schedule.ContactSchedule`
+(the table in :mod:`amber_opt.nlp.schedule`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ...hybrid import GUARD, INACTIVE
+
+from .base import INF, Block, _grid
+
+
+class FrictionCone(Block):
+    """Friction cone with the slack split of Eq. 13: ``mu lam_n - lam_x- - lam_x+``
+    per point per node. Bounds: >= 0 where active; free where inactive or at a
+    guard (there the forces are 0 by their variable bounds, so Eqs. 14-15's
+    ``= 0`` holds identically and an equality row would be an empty row)."""
+
+    name, equation = "friction_cone", "Eqs. 13-15"
+
+    def __init__(self, L, mu):
+        self.L, self.mu = L, mu
+        nc = L.nc
+        self.rows = L.N * nc
+        r_loc = np.repeat(np.arange(nc), 3)
+        c_loc = L.sl_lam.start + np.arange(3 * nc)
+        self.jr, self.jc = _grid(L.node_off, nc, r_loc, c_loc)
+        self._vals = np.tile(np.tile([mu, -1.0, -1.0], nc), L.N)
+        self.cl = np.zeros(self.rows)
+        self.cu = np.full(self.rows, INF)
+
+    def bounds(self, sched, settings):
+        return np.where(sched.active, 0.0, -INF).ravel(), np.full(self.rows, INF)
+
+    def scale(self, weight):
+        return np.full(self.rows, weight)
+
+    def values(self, E):
+        lam = E.lam  # (N, nc, 3)
+        return (self.mu * lam[..., 0] - lam[..., 1] - lam[..., 2]).ravel()
+
+    def jac(self, E):
+        return self._vals
+
+
+# ----------------------------------------------------------- Eqs. 13-16 (b)
+class ContactDistance(Block):
+    """Terrain distance of every contact point (Eqs. 13-16): ``Phi(p_c(q))``.
+
+    ``= 0`` active and guard, ``>= 0`` inactive; the transcription may leave a
+    row free where other rows imply it (see the problem's bounds)."""
+
+    name, equation = "contact_distance", "Eq. 16 (in 13-15)"
+
+    def __init__(self, L, masks, terrain):
+        self.L, self.terrain = L, terrain
+        nc = L.nc
+        self.Mj = masks["J"]  # (nc, nv) bool
+        rr, cc = [], []
+        for c in range(nc):
+            cols = np.nonzero(self.Mj[c])[0]
+            rr.append(np.full(len(cols), c)); cc.append(cols + L.sl_q.start)
+        self.jr, self.jc = _grid(L.node_off, nc, np.concatenate(rr), np.concatenate(cc))
+        self.rows = L.N * nc
+        self.cl = np.zeros(self.rows)
+        self.cu = np.zeros(self.rows)
+
+    def bounds(self, sched, settings):
+        """``= 0`` at guards and where an active point's row is imposed,
+        ``>= 0`` inactive; an active point's row not imposed is free, or in
+        ``+-band_position`` (index1)."""
+        lo = np.zeros(sched.modes.shape)
+        hi = np.where(sched.modes == INACTIVE, INF, 0.0)
+        act = sched.active
+        if sched.transcription == "index1":
+            bp = settings.band_position
+            lo[act], hi[act] = -bp, bp
+        else:
+            free = act & ~sched.imposed[..., 0]
+            lo[free], hi[free] = -INF, INF
+        return lo.ravel(), hi.ravel()
+
+    def scale(self, weight):
+        """Typical size m g: these rows (m, a 0.1 mm band at active nodes) are
+        weighted down by about 300 in IPOPT's scaled problem. A tuning value,
+        measured on flat seeds 0-19, not derived (benchmarks/README.md, "Row
+        scaling")."""
+        return np.full(self.rows, float(weight))
+
+    def values(self, E):
+        return self.terrain.distance(E.pos[..., 0], E.pos[..., 1]).ravel()
+
+    def jac(self, E):
+        gx, gz = self.terrain.distance_grad(E.pos[..., 0], E.pos[..., 1])  # (N, nc)
+        G = gx[..., None] * E.J[:, :, 0, :] + gz[..., None] * E.J[:, :, 1, :]  # (N, nc, nv)
+        return G[:, self.Mj].ravel()
+
+
+# ----------------------------------------------------------- Eqs. 13-15 (c)
+class ContactVelocity(Block):
+    """Contact velocity slacks (Eqs. 13-15): ``gamma - [t; n]^T J_c(q) v`` per
+    point per node, 2 rows (tangential, normal). Always ``= 0``; the mode is in
+    gamma's bounds (0 active, free inactive, ``gamma_n <= 0`` at a guard)."""
+
+    name, equation = "contact_velocity", "Eqs. 13-15"
+
+    def __init__(self, L, masks, t, n):
+        self.L = L
+        nc = L.nc
+        self.R = np.stack([t, n])  # (2, 2): rows t, n
+        self.Mvq = masks["dvel_dq"]  # (nc, nv)
+        self.Mj = masks["J"]
+        rr, cc = [], []
+        for c in range(nc):
+            for r in range(2):
+                row = 2 * c + r
+                qc = np.nonzero(self.Mvq[c])[0]
+                vc = np.nonzero(self.Mj[c])[0]
+                rr += [np.full(len(qc), row), np.full(len(vc), row), [row]]
+                cc += [qc + L.sl_q.start, vc + L.sl_v.start, [L.sl_gam.start + row]]
+        self.jr, self.jc = _grid(L.node_off, 2 * nc, np.concatenate(rr), np.concatenate(cc))
+        self.rows = L.N * nc * 2
+        self.cl = np.zeros(self.rows)
+        self.cu = np.zeros(self.rows)
+        # gather maps for values in pattern order
+        self._order = []
+        for c in range(nc):
+            for r in range(2):
+                self._order.append((c, r))
+
+    def bounds(self, sched, settings):
+        """``= 0``, except with ``unbounded_velocity="drop"``: no bound where
+        Eqs. 14-15 leave gamma unbounded (then gamma is fixed at 0 and the row
+        is not passed to IPOPT)."""
+        lo = np.zeros(sched.modes.shape + (2,))
+        hi = np.zeros(sched.modes.shape + (2,))
+        if settings.unbounded_velocity == "drop":
+            free = free_velocity_rows(sched)
+            lo[free], hi[free] = -INF, INF
+        return lo.ravel(), hi.ravel()
+
+    def values(self, E):
+        vel = np.einsum("rk,nck->ncr", self.R, E.vel)  # (N, nc, 2)
+        return (E.gam - vel).ravel()
+
+    def jac(self, E):
+        DQ = np.einsum("rk,nckv->ncrv", self.R, E.dvel)  # (N, nc, 2, nv)
+        DV = np.einsum("rk,nckv->ncrv", self.R, E.J)
+        parts = []
+        N = self.L.N
+        for c, r in self._order:
+            parts += [-DQ[:, c, r][:, self.Mvq[c]], -DV[:, c, r][:, self.Mj[c]], np.ones((N, 1))]
+        return np.concatenate(parts, axis=1).ravel()
+
+
+def free_velocity_rows(sched):
+    """(N, nc, 2) bool: velocity rows whose gamma Eqs. 14-15 leave unbounded
+    (both components of an inactive point, the tangential one at a guard)."""
+    inactive = sched.modes == INACTIVE
+    guard = sched.modes == GUARD
+    return np.stack([inactive | guard, inactive], axis=-1)

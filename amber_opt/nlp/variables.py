@@ -1,0 +1,118 @@
+"""Bounds and typical sizes of the free vector X (Eq. 12), field by field.
+
+The layout (:mod:`amber_opt.nlp.layout`) says where each variable lives; this
+module says what it may take. Contact forces and the contact-velocity slacks
+take their bounds from the compiled contact schedule (Eqs. 13-15); everything
+else from the robot, the terrain and the settings.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..hybrid import GUARD
+from .blocks.contact import free_velocity_rows
+
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class VariableBounds:
+    """``lb, ub (n,)``; the resolved limits ``umax (nu,)``, ``vmax (nv,)`` and the
+    lower bound of the COM travel ``d_lower`` (Eq. 8)."""
+
+    lb: np.ndarray
+    ub: np.ndarray
+    umax: np.ndarray
+    vmax: np.ndarray
+    d_lower: float
+
+
+def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
+    """Bounds of every variable. ``L`` Layout, ``s`` Settings, ``sched`` the
+    compiled ContactSchedule of the ContactSequence ``seq``."""
+    r = robot
+    lb = np.full(L.n, -INF)
+    ub = np.full(L.n, INF)
+    idx = L.idx
+    # --- configuration: joint limits, hip box, torso pitch (the terrain's rule)
+    qlo, qhi = r.q_lower.copy(), r.q_upper.copy()
+    qlo[0], qhi[0] = s.base_x
+    qlo[1], qhi[1] = s.base_z
+    qlo[2], qhi[2] = s.pitch_range
+    # base_z is above the ground: widen it by the terrain's height range over
+    # x in [-0.5, 1.5] m, a step's reach (nothing changes on flat ground)
+    h_lo, h_hi = terrain.height_range(-0.5, 1.5)
+    qlo[1] += min(0.0, h_lo); qhi[1] += max(0.0, h_hi)
+    lb[idx(L.sl_q)], ub[idx(L.sl_q)] = qlo, qhi
+    # --- velocities and accelerations
+    vmax = r.velocity_limit.copy()
+    if s.joint_speed is not None:
+        vmax[3:] = s.joint_speed
+    vmax[0] = vmax[1] = s.base_speed
+    vmax[2] = s.pitch_rate
+    lb[idx(L.sl_v)], ub[idx(L.sl_v)] = -vmax, vmax
+    lb[idx(L.sl_a)], ub[idx(L.sl_a)] = -s.accel_max, s.accel_max
+    # --- torques and power slacks (Eqs. 9-11: s <= |u| |v| at the bounds)
+    umax = r.torque_limit if s.torque_max is None else np.full(r.nu, s.torque_max)
+    lb[idx(L.sl_u)], ub[idx(L.sl_u)] = -umax, umax
+    lb[idx(L.sl_s)], ub[idx(L.sl_s)] = 0.0, np.repeat(umax * vmax[r.actuated], L.power_slacks)
+    # --- contact forces (Eqs. 13-15): >= 0 active, = 0 inactive and at a guard
+    lam = idx(L.sl_lam).reshape(L.N, L.nc, 3)
+    act = sched.active
+    fmax = s.force_max * r.weight
+    lb[lam] = 0.0
+    ub[lam] = 0.0
+    ub[lam[act]] = [fmax, s.mu * fmax, s.mu * fmax]
+    # --- contact-velocity slacks gamma (Eqs. 13-15): 0 where the velocity row
+    # is imposed, gamma_n <= 0 at a guard, +-gamma_max where free
+    gam = idx(L.sl_gam).reshape(L.N, L.nc, 2)
+    lb[gam], ub[gam] = -s.gamma_max, s.gamma_max
+    fix = act[..., None] & sched.imposed[..., 1:]
+    lb[gam[fix]] = ub[gam[fix]] = 0.0
+    if s.transcription == "index1":  # drift band where an active velocity row is not imposed
+        band = act[..., None] & ~sched.imposed[..., 1:]
+        lb[gam[band]], ub[gam[band]] = -s.band_velocity, s.band_velocity
+    ub[gam[sched.modes == GUARD][:, 1]] = 0.0
+    if s.unbounded_velocity == "drop":  # the row is left out, gamma fixed at 0
+        free = free_velocity_rows(sched)
+        lb[gam[free]] = ub[gam[free]] = 0.0
+    # --- time steps (Eq. 3): dt_bounds and the minimum domain durations
+    lo, hi = s.dt_bounds
+    for n, M in enumerate(L.nodes):
+        lb[L.dt_idx[n]] = max(lo, s.min_duration[n] / ((M - 1) // 2))
+        ub[L.dt_idx[n]] = hi
+        if lb[L.dt_idx[n]] >= hi:
+            raise ValueError(f"min_duration: domain {n + 1} needs dt >= {lb[L.dt_idx[n]]:g} above dt_bounds[1]={hi}")
+    # --- impact impulses (Eq. 7): dF_n >= 0; the second point of a flat foot
+    # takes no tangential impulse (its tangential velocity row is implied)
+    for n, imp in enumerate(L.imp_idx):
+        nxt = seq.next_domain(n)
+        for c, (it, inn) in imp.items():
+            lb[it], ub[it] = -s.impulse_max, s.impulse_max
+            lb[inn], ub[inn] = 0.0, s.impulse_max
+            c_next = int(np.nonzero(r.relabel.contact_perm == c)[0][0]) if seq.transitions[n].relabel else c
+            if (nxt, c_next) in sched.free_t_first:
+                lb[it] = ub[it] = 0.0
+    # --- COM travel d >= d_min (Eq. 8); where the terrain fixes the step run
+    # (stairs) d equals it on a periodic gait, so d_min above it is infeasible
+    run = terrain.step_run
+    d_lower = s.d_min if run is None else min(s.d_min, 0.9 * run)
+    lb[L.d_idx], ub[L.d_idx] = d_lower, s.travel_max
+    return VariableBounds(lb=lb, ub=ub, umax=umax, vmax=vmax, d_lower=d_lower)
+
+
+def variable_scale(L, weight) -> np.ndarray:
+    """Typical size of every variable (IPOPT's x scaling is its inverse):
+    angles and rates 1, accelerations 10, torques and power slacks 20, forces
+    m g, time steps 0.02 s, impulses 0.1 m g (N s)."""
+    typ = np.ones(L.n)
+    for sl, t in ((L.sl_q, 1.0), (L.sl_v, 1.0), (L.sl_a, 10.0), (L.sl_u, 20.0), (L.sl_lam, weight),
+                  (L.sl_gam, 1.0), (L.sl_s, 20.0)):
+        typ[L.idx(sl)] = t
+    typ[L.dt_idx] = 0.02
+    for imp in L.imp_idx:
+        for it, inn in imp.values():
+            typ[[it, inn]] = 0.1 * weight
+    return typ

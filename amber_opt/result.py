@@ -1,0 +1,152 @@
+"""GaitResult: one solve's status, figures and trajectories, with the hybrid
+system it was solved for (robot spec and contact sequence), and its file format
+(.npz: arrays plus a JSON header)."""
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .terrain import Terrain, terrain_from_repr
+
+
+@dataclass
+class GaitResult:
+    """One solve: status, figures, trajectories (at every node, domain by domain).
+
+    ``sequence`` (:meth:`ContactSequence.to_dict`) and ``robot_spec``
+    (:attr:`RobotModel.spec`) record the hybrid system; :meth:`contact_sequence`
+    and :meth:`robot` rebuild it (files written before they were recorded:
+    the paper's sequence and AMBER 3 at ``total_mass``).
+    """
+
+    success: bool
+    status: str
+    status_code: int
+    iterations: int
+    solve_time: float
+    max_violation: float
+    cot: float
+    step_time: float
+    step_length: float
+    speed: float
+    dt: np.ndarray
+    seed: int | None
+    terrain: Terrain
+    nodes: tuple
+    total_mass: float
+    x: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    u: np.ndarray
+    contact_forces: np.ndarray
+    domain: np.ndarray
+    settings: dict = field(default_factory=dict)
+    cot_objective: float = float("nan")
+    ipopt_options: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+    error: str | None = None
+    durations: np.ndarray | None = None
+    sequence: dict | None = None
+    robot_spec: dict | None = None
+
+    # ----------------------------------------------------------- persistence
+    _ARRAYS = ("dt", "x", "t", "q", "v", "a", "u", "contact_forces", "domain", "durations")
+
+    def save(self, path, extra: dict | None = None, trajectories: bool = True) -> Path:
+        """Write ``path`` (.npz) atomically: arrays plus a JSON header with everything else.
+
+        ``extra``: more JSON header entries (a sweep's record and parameters);
+        ``trajectories=False`` keeps the figures only (failed sweep runs)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+        meta = dict(extra or {})
+        meta.update({k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
+                                                   "max_violation", "cot", "cot_objective", "step_time", "step_length",
+                                                   "speed", "seed", "total_mass", "settings", "ipopt_options", "stats",
+                                                   "error", "sequence", "robot_spec")})
+        meta["terrain"] = repr(self.terrain)
+        meta["nodes"] = list(self.nodes)
+        from ._version import __version__
+        meta["version"] = __version__
+        arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
+                  if trajectories else {})
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path) -> "GaitResult":
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"path: no such gait file {str(path)!r}")
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in cls._ARRAYS if k in z}
+        names = {f.name for f in dataclasses.fields(cls)}
+        if "q" not in arrays:
+            raise ValueError(f"path: {str(path)!r} holds no trajectories (a sweep keeps them for converged "
+                             f"runs only; status {meta.get('status')!r})")
+        meta = {k: v for k, v in meta.items() if k in names}  # sweep files carry more
+        meta["terrain"] = terrain_from_repr(meta["terrain"])
+        meta["nodes"] = tuple(meta["nodes"])
+        return cls(**meta, **arrays)
+
+    # ------------------------------------------------------- hybrid system
+    def contact_sequence(self):
+        """The ContactSequence this gait was solved for, with its node counts."""
+        from .hybrid import ContactSequence, heel_toe_walking
+        seq = ContactSequence.from_dict(self.sequence) if self.sequence else heel_toe_walking()
+        return seq.with_nodes(self.nodes)
+
+    def robot(self):
+        """The RobotModel this gait was solved for (built once, then cached)."""
+        r = self.__dict__.get("_robot")
+        if r is None:
+            from .model import robot_from_spec
+            r = self.__dict__["_robot"] = robot_from_spec(self.robot_spec, self.total_mass)
+        return r
+
+    def summary(self) -> str:
+        dt = ", ".join(f"{d:.4g}" for d in self.dt)
+        lines = [
+            f"status        {self.status} ({self.status_code}){'' if self.success else '  [NOT CONVERGED]'}",
+            f"terrain       {self.terrain!r}   nodes {tuple(self.nodes)}   seed {self.seed}",
+            f"COT           {self.cot:.4f}",
+            f"speed         {self.speed:.3f} m/s   step length {self.step_length:.3f} m   step time {self.step_time:.3f} s",
+            f"dt            [{dt}] s",
+            f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",
+            f"solve         {self.solve_time:.1f} s, {self.iterations} iterations, max violation {self.max_violation:.2e}",
+        ]
+        return "\n".join(l for l in lines if l)
+
+    def plot(self, kind: str = "joints", out=None, **kw):
+        """A figure of this gait (``amber_opt.plots``): joints | phase | tiles | forces."""
+        from .plots import plot_gait
+        return plot_gait(self, kind, out=out, **kw)
+
+    def export(self, out, rate: float = 1000.0):
+        """Resampled trajectories for a controller (``amber_opt.export``), .csv or .json."""
+        from .export import export
+        return export(self, out, rate=rate)
+
+    def __repr__(self):
+        return (f"GaitResult(success={self.success}, status={self.status!r}, cot={self.cot:.4g}, "
+                f"speed={self.speed:.3g}, step_time={self.step_time:.3g}, terrain={self.terrain!r})")
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    return repr(o)

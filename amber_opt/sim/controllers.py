@@ -1,0 +1,127 @@
+"""Controllers ``u = controller(t, q, v, ctx)``."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+# -------------------------------------------------------------- controllers
+@dataclass
+class PDController:
+    """Baseline: u = u_ff(t) + kp (q_ref - q) + kd (v_ref - v) on the joints, indexed by time."""
+
+    kp: float = 600.0
+    kd: float = 30.0
+
+    def __call__(self, t, q, v, ctx):
+        ref = ctx["ref"]
+        step = int(t // ref.T)
+        qr, vr, _, ur, _ = ref.at(step, t - step * ref.T)
+        j = ctx["robot"].actuated
+        return ur + self.kp * (qr[j] - q[j]) + self.kd * (vr[j] - v[j])
+
+
+@dataclass
+class OutputController:
+    """Computed torque on outputs, indexed by the hip's progress along the step.
+
+    Phase: the step index and the time in the step come from the hip's x
+    relative to the step's start (so a slow or fast robot stays on the
+    reference's path instead of on its clock). ``speed_scaling`` also scales
+    the reference velocity by the actual over the reference hip speed
+    (clipped to [0.5, 2]); measured on the best flat gait of the Table II
+    runs, that feeds speed back (the robot sped up to 1.8 m/s and fell after
+    5 steps), so it is off by default (10 of 10 steps).
+    Loaded points: those touching the ground in the simulation that are
+    active in the reference's domain or the next (``pin_actual``; else the
+    reference domain's active points), less any
+    whose normal force comes out negative (an active set, re-solved).
+    Outputs: the torso's world pitch (weight ``w_pitch``) and every actuated
+    joint (weight 1), each tracked as ``a_des = a_ref + kp e + kd de``.
+    Per control step it solves, in least squares, ``M a + h = B u + J_c^T f``
+    (exact), ``J_c a + Jdot_c v = 0`` for the loaded points (those active in
+    the reference's domain, exact), the output accelerations (weighted), and
+    ``u`` close to the feedforward (weight ``w_ff``); u is saturated at the
+    torque limit. Defaults measured on the best flat, Ramp(-0.1) and
+    Ramp(-0.2) gaits of the Table II runs (20 steps each): w_ff 0.1 walks all
+    three; 0.03 and 1e-3 walk flat only (the computed forces ask more
+    friction than the slope gives), 0.3 falls on the ramps after 5-9 steps.
+    """
+
+    kp: float = 150.0
+    kd: float = 25.0
+    w_pitch: float = 10.0
+    w_ff: float = 0.1
+    pin_actual: bool = False
+    speed_scaling: bool = False
+
+    def __call__(self, t, q, v, ctx):
+        import pinocchio as pin
+        ref, r = ctx["ref"], ctx["robot"]
+        st = ctx.setdefault("ctrl_state", {})
+        prog = q[0] - ref.g.q[0, 0]
+        if ref.dx > 0:
+            step = max(int(prog // ref.dx), st.get("step", 0))  # never step back
+        else:
+            step = int(t // ref.T)
+        st["step"] = step
+        tau = ref.tau_of_progress(prog - step * ref.dx) if ref.dx > 0 else t - step * ref.T
+        qr, vr, ar, ur, dom = ref.at(step, tau)
+        # speed along the path
+        kv = 1.0
+        if self.speed_scaling and abs(vr[0]) > 1e-3:
+            kv = float(np.clip(v[0] / vr[0], 0.5, 2.0))
+        vr = vr * kv
+        ar = ar * kv * kv
+        m, d = r.model, ctx["pin_data"]
+        pin.computeAllTerms(m, d, q, v)
+        M = np.triu(d.M) + np.triu(d.M, 1).T  # Pinocchio fills the upper triangle
+        hvec = d.nle.copy()
+        act = r.actuated
+        nv, nu = m.nv, len(act)
+        pins = list(ref.active(step, dom))
+        if self.pin_actual and "contact" in ctx:
+            # touching the ground now (MuJoCo) and active in the reference's domain or the next
+            # one (a strike that came early); a point due to lift is left free
+            nd = len(ref.seq.domains)
+            nxt_step, nxt = (step, dom + 1) if dom + 1 < nd else (step + 1, 0)
+            allowed = set(pins) | set(ref.active(nxt_step, nxt))
+            pins = [c for c in range(r.nc) if ctx["contact"][c] and c in allowed]
+        pin.forwardKinematics(m, d, q, v, np.zeros(nv))
+        pin.updateFramePlacements(m, d)
+        Jall, ball = {}, {}
+        for c in pins:
+            fid = r.contact_frame_ids[c]
+            Jall[c] = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
+            ball[c] = -pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).linear[[0, 2]]
+        nvec = ctx.setdefault("normal", ref.g.terrain.frame()[1])
+        B = np.zeros((nv, nu)); B[act, np.arange(nu)] = 1.0
+        # tasks: rows over [a, u] (forces are free), then the pins' forces
+        sel = [2] + list(act)
+        wts = [self.w_pitch] + [1.0] * nu
+        ydes = np.array([ar[i] + self.kp * (qr[i] - q[i]) + self.kd * (vr[i] - v[i]) for i in sel])
+        # active set on the unilateral contacts: drop a pinned point whose normal force is negative
+        while True:
+            k = 2 * len(pins)
+            Jc = np.vstack([Jall[c] for c in pins]) if pins else np.zeros((0, nv))
+            bc = np.concatenate([ball[c] for c in pins]) if pins else np.zeros(0)
+            n = nv + nu + k
+            Aeq = np.zeros((nv + k, n)); beq = np.zeros(nv + k)
+            Aeq[:nv, :nv] = M; Aeq[:nv, nv:nv + nu] = -B; Aeq[:nv, nv + nu:] = -Jc.T; beq[:nv] = -hvec
+            Aeq[nv:, :nv] = Jc; beq[nv:] = bc
+            Aw = np.zeros((len(sel) + nu, n)); bw = np.zeros(len(sel) + nu)
+            for row, (i, w) in enumerate(zip(sel, wts)):
+                Aw[row, i] = w; bw[row] = w * ydes[row]
+            for i in range(nu):
+                Aw[len(sel) + i, nv + i] = self.w_ff; bw[len(sel) + i] = self.w_ff * ur[i]
+            K = np.block([[Aw.T @ Aw + 1e-9 * np.eye(n), Aeq.T], [Aeq, np.zeros((len(beq), len(beq)))]])
+            sol = np.linalg.lstsq(K, np.r_[Aw.T @ bw, beq], rcond=1e-12)[0]
+            if not pins:
+                break
+            f = sol[nv + nu:n].reshape(-1, 2) @ nvec
+            worst = int(np.argmin(f))
+            if f[worst] >= 0:
+                break
+            pins.pop(worst)
+        return sol[nv:nv + nu]

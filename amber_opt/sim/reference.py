@@ -1,0 +1,64 @@
+"""The gait repeated over steps: the reference a controller tracks."""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Reference:
+    """The gait repeated: step s uses the gait (relabelled when s is odd),
+    advanced by s (dx, dz); within a step, q by cubic Hermite, a linearly."""
+
+    def __init__(self, gait, robot):
+        self.g, self.r = gait, robot
+        self.T = float(gait.t[-1])
+        self.dx = float(gait.q[-1, 0] - gait.q[0, 0])
+        self.dz = float(gait.q[-1, 1] - gait.q[0, 1])
+        t = np.asarray(gait.t)
+        self.t = t
+        keep = np.r_[True, np.diff(t) > 0]  # drop the duplicated boundary times for the lookup
+        self.keep_idx = np.nonzero(keep)[0]
+        # hip progress over the step, for the phase variable (monotone envelope)
+        self.hip = np.maximum.accumulate(gait.q[self.keep_idx, 0] - gait.q[0, 0])
+        self.seq = gait.contact_sequence()
+
+    def local(self, tau):
+        """q, v, a, u, domain index at time tau in [0, T] of the gait (unrelabelled)."""
+        g = self.g
+        tau = float(np.clip(tau, 0.0, self.T))
+        # the last node at or before tau, then its successor (same domain, h > 0)
+        k = int(np.searchsorted(self.t, tau, side="right") - 1)
+        k = min(max(k, 0), len(self.t) - 2)
+        while k < len(self.t) - 2 and self.t[k + 1] <= self.t[k]:
+            k += 1
+        h = self.t[k + 1] - self.t[k]
+        if h <= 0:
+            return g.q[k], g.v[k], g.a[k], g.u[k], int(g.domain[k]) - 1
+        s = (tau - self.t[k]) / h
+        from ..hermite_simpson import hermite, hermite_rate
+        q = hermite(g.q[k], g.v[k], g.q[k + 1], g.v[k + 1], h, np.array([s]))[0]
+        v = hermite_rate(g.q[k], g.v[k], g.q[k + 1], g.v[k + 1], h, np.array([s]))[0]
+        a = (1 - s) * g.a[k] + s * g.a[k + 1]
+        u = (1 - s) * g.u[k] + s * g.u[k + 1]
+        return q, v, a, u, int(g.domain[k]) - 1
+
+    def at(self, step, tau):
+        q, v, a, u, dom = self.local(tau)
+        q = q.copy()
+        if step % 2 == 1:
+            R = self.r.relabel
+            q, v, a, u = R.q(q), R.v(v), R.v(a), R.u(u)
+        q[0] += step * self.dx
+        q[1] += step * self.dz
+        return q, v, a, u, dom
+
+    def tau_of_progress(self, p):
+        """Time in the step at which the hip has advanced p (m) from its start."""
+        return float(np.interp(p, self.hip, self.t[self.keep_idx]))
+
+    def active(self, step, dom):
+        """Contact indices active in domain ``dom`` of step ``step`` (relabelled)."""
+        names = self.seq.domains[dom].active
+        idx = [self.r.contact_frames.index(n) for n in names]
+        if step % 2 == 1:
+            idx = [int(self.r.relabel.contact_perm[i]) for i in idx]
+        return idx

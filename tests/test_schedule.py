@@ -1,0 +1,100 @@
+"""The compiled contact schedule (amber_opt.nlp.schedule), on its own: no robot, no NLP."""
+import numpy as np
+import pytest
+
+from amber_opt.hybrid import ACTIVE, GUARD, INACTIVE, heel_toe_walking
+from amber_opt.nlp.schedule import compile_schedule, impulse_points
+
+FRAMES = ("l_heel", "l_toe", "r_heel", "r_toe")
+BODY = (6, 6, 9, 9)              # heel and toe of a leg on one body (the foot)
+PERM = np.array([2, 3, 0, 1])    # relabelling swaps the legs
+NODES = (5, 5, 5, 3)
+
+
+def domain_nodes(nodes=NODES):
+    s = np.cumsum((0,) + nodes)
+    return [np.arange(s[i], s[i + 1]) for i in range(len(nodes))]
+
+
+def sched(transcription, nodes=NODES):
+    seq = heel_toe_walking().with_nodes(nodes)
+    return compile_schedule(seq, FRAMES, BODY, PERM, domain_nodes(nodes), transcription)
+
+
+def test_modes_follow_the_sequence():
+    S = sched("index1")
+    D = domain_nodes()
+    want = {0: ("l_heel", "l_toe"), 1: ("l_toe",), 2: ("r_heel", "l_toe"), 3: ("r_heel", "r_toe", "l_toe")}
+    for n, nodes in enumerate(D):
+        for g in nodes:
+            for c, name in enumerate(FRAMES):
+                if name in want[n]:
+                    assert S.modes[g, c] == ACTIVE
+                elif g == nodes[-1] and ((n == 1 and name == "r_heel") or (n == 2 and name == "r_toe")):
+                    assert S.modes[g, c] == GUARD       # struck at the next transition
+                else:
+                    assert S.modes[g, c] == INACTIVE
+    # guards impose their position row, nothing else
+    g2 = D[1][-1]
+    assert S.imposed[g2, 2].tolist() == [True, False, False]
+
+
+def test_index1_imposes_velocity_only_after_a_strike():
+    S = sched("index1")
+    D = domain_nodes()
+    act = S.modes == ACTIVE
+    assert not S.imposed[..., 0][act].any()                        # never position at active nodes
+    first_after_strike = {D[2][0], D[3][0]}                        # D3 and D4 follow strikes
+    for g in range(len(S.modes)):
+        for c in range(4):
+            if act[g, c] and S.imposed[g, c, 2]:
+                assert g in first_after_strike
+    # D3's first node: the struck heel and the stance toe are held in both directions
+    assert S.imposed[D[2][0], 2].tolist() == [False, True, True]
+    assert S.imposed[D[2][0], 1].tolist() == [False, True, True]
+
+
+def test_flat_foot_second_point_frees_its_tangential_row():
+    S = sched("index1")
+    D = domain_nodes()
+    g = D[3][0]                                                    # D4 after the toe strike: right foot flat
+    assert S.imposed[g, 2, 1] and not S.imposed[g, 3, 1]           # heel keeps t, toe gives it up
+    assert S.imposed[g, 3, 2]                                      # the normal row stays
+    assert (3, 3) in S.free_t_first and len(S.free_t_first) == 1
+    assert S.flat_second[g, 3] and not S.flat_second[g, 2]
+    assert S.flat_second[D[0][0], 1] and not S.flat_second[D[1][0]].any()
+
+
+def test_endpoint_frees_midpoints_and_continuing_contacts():
+    S = sched("endpoint")
+    D = domain_nodes()
+    for n, nodes in enumerate(D):
+        for k, g in enumerate(nodes):
+            for c in range(4):
+                if S.modes[g, c] == ACTIVE and k % 2 == 1:
+                    assert not S.imposed[g, c, 0] and not S.imposed[g, c, 2] and (S.imposed[g, c, 1] or c in (1, 3))
+    # D2's first node: the toe was active before, no impact: position and velocity free
+    assert S.imposed[D[1][0], 1].tolist() == [False, False, False]
+    # D3's first node: the struck heel was at a guard (position held), impact: velocity imposed
+    assert S.imposed[D[2][0], 2].tolist() == [False, True, True]
+
+
+def test_literal_imposes_everything_active():
+    S = sched("literal")
+    act = S.modes == ACTIVE
+    assert S.imposed[act].all()
+    assert not S.free_t_first and not S.imposed[S.modes == INACTIVE].any()
+
+
+@pytest.mark.parametrize("tr", ["index1", "endpoint", "literal"])
+def test_a_pure_function(tr):
+    a, b = sched(tr), sched(tr)
+    assert np.array_equal(a.modes, b.modes) and np.array_equal(a.imposed, b.imposed)
+    assert a.free_t_first == b.free_t_first and a.impulse_points == b.impulse_points
+    assert sched(tr, (7, 5, 9, 3)).modes.shape == (24, 4)
+
+
+def test_impulse_points_are_the_points_in_contact_after_each_strike():
+    seq = heel_toe_walking()
+    # right heel strike: heel and the stance toe; right toe strike: the whole right foot and the left toe
+    assert impulse_points(seq, list(FRAMES), PERM) == ((), (1, 2), (1, 2, 3), ())

@@ -1,0 +1,79 @@
+"""Structure that must not drift: Table I sizes, the layout's order, sequence
+validation, and the hybrid system a result carries."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from amber_opt import Flat, GaitNLP
+from amber_opt.hybrid import ContactSequence, Domain, Transition, forefoot_walking, heel_toe_walking
+from amber_opt.nlp.layout import Layout
+
+# Table I at the paper's nodes, per transcription (benchmarks/table1.py); a change
+# to these counts is a change of the NLP and must be deliberate
+TABLE_I = {
+    "index1": dict(variables=4435, free_variables=3969, constraints=4163, equality=3005, inequality=1158,
+                   unbounded_rows=482, nonzeros_free=52693),
+    "endpoint": dict(variables=4435, free_variables=3825, constraints=3549, equality=2847, inequality=702,
+                     unbounded_rows=552, nonzeros_free=40769),
+    "literal": dict(variables=4435, free_variables=3739, constraints=3613, equality=2911, inequality=702,
+                    unbounded_rows=488, nonzeros_free=41075),
+}
+
+
+@pytest.mark.parametrize("tr", sorted(TABLE_I))
+def test_table_i_sizes(tr):
+    s = GaitNLP(Flat(), transcription=tr).summary()
+    assert {k: s[k] for k in TABLE_I[tr]} == TABLE_I[tr]
+
+
+def test_layout_order_node_by_node():
+    L = Layout(nq=9, nv=9, nu=6, nc=4, nodes=(3, 5), impulse_points=((1, 2), ()), power_slacks=2)
+    # one node: q v a u lam gamma s, contiguous
+    widths = [9, 9, 9, 6, 12, 8, 12]
+    sl = [L.sl_q, L.sl_v, L.sl_a, L.sl_u, L.sl_lam, L.sl_gam, L.sl_s]
+    assert [s.stop - s.start for s in sl] == widths and sl[0].start == 0
+    assert all(a.stop == b.start for a, b in zip(sl, sl[1:])) and L.node_size == sum(widths)
+    # domain 0: 3 nodes, dt, 2 impulse points x 2; domain 1: 5 nodes, dt; then d
+    ns = L.node_size
+    assert L.node_off.tolist()[:3] == [0, ns, 2 * ns]
+    assert L.dt_idx[0] == 3 * ns and L.imp_idx[0] == {1: (3 * ns + 1, 3 * ns + 2), 2: (3 * ns + 3, 3 * ns + 4)}
+    assert L.node_off[3] == 3 * ns + 5 and L.dt_idx[1] == L.node_off[3] + 5 * ns
+    assert L.d_idx == L.dt_idx[1] + 1 and L.n == L.d_idx + 1
+    # every index used once
+    used = np.concatenate([L.idx(slice(0, ns)).ravel(), L.dt_idx, [i for d in L.imp_idx for p in d.values() for i in p],
+                           [L.d_idx]])
+    assert np.array_equal(np.sort(used), np.arange(L.n))
+
+
+@pytest.mark.parametrize("build, word", [
+    (lambda: ContactSequence((), ()), "at least one domain"),
+    (lambda: ContactSequence((Domain("A", ("l_toe",)),), ()), "transitions"),
+    (lambda: ContactSequence((Domain("A", ("l_foot",)),), (Transition((), True),)), "unknown contact point 'l_foot'"),
+    (lambda: ContactSequence((Domain("A", ("l_toe",)),), (Transition(("r_nose",), True),)), "'r_nose'"),
+    (lambda: ContactSequence((Domain("A", ("l_toe",)), Domain("B", ("l_toe",))),
+                             (Transition((), True), Transition((), False))), "last transition must relabel"),
+])
+def test_sequence_validation_names_the_problem(build, word):
+    with pytest.raises(ValueError, match="sequence") as e:
+        build()
+    assert word in str(e.value)
+
+
+@pytest.mark.parametrize("seq", [heel_toe_walking(), forefoot_walking()])
+def test_sequence_round_trips_through_its_record(seq):
+    assert ContactSequence.from_dict(seq.to_dict()) == seq
+    with pytest.raises(ValueError, match="sequence"):
+        ContactSequence.from_dict({"domains": []})
+
+
+def test_result_carries_its_hybrid_system(gait, tmp_path):
+    """A solved gait records its sequence and robot; a saved one rebuilds them."""
+    g = type(gait).load(gait.save(tmp_path / "g.npz"))
+    assert g.contact_sequence() == heel_toe_walking().with_nodes(gait.nodes)
+    assert g.robot_spec == {"loader": "amber3", "total_mass": pytest.approx(gait.total_mass)}
+    r = g.robot()
+    assert r is g.robot() and r.total_mass == pytest.approx(gait.total_mass)
+    # a file from before these fields: the paper's sequence and AMBER 3 at its mass
+    old = dataclasses.replace(g, sequence=None, robot_spec=None)
+    assert old.contact_sequence() == g.contact_sequence() and old.robot().name == "amber3"

@@ -11,6 +11,44 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+def _number(kind, lo, what):
+    """An argparse type: ``kind`` (int or float) >= lo (or > lo for floats)."""
+    def parse(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if (kind is int and v < lo) or (kind is float and not v > lo):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return v
+    parse.__name__ = what
+    return parse
+
+
+NONNEG_INT = _number(int, 0, "an integer >= 0")
+POS_INT = _number(int, 1, "an integer >= 1")
+POS_FLOAT = _number(float, 0.0, "a number > 0")
+
+#: API field names in error messages -> the flag the user typed, per subcommand
+FLAG_OF = {
+    "solve": {"nodes": "--nodes", "total_mass": "--mass", "seed": "--seed", "initial_guess": "--init"},
+    "sweep": {"nodes": "--nodes", "n": "--n", "seed": "--seed", "store": "--store", "workers": "--workers",
+              "max_wall_time": "--max-wall-time"},
+    "table2": {"nodes": "--nodes", "n": "--seeds", "store": "--store", "--terrain": "--terrains",
+               "workers": "--workers"},
+    "plot": {"gait": "path"},
+    "summary": {"total_mass": "--mass"},
+}
+
+
+def _name_the_flag(cmd, message: str) -> str:
+    """``field: ...`` -> ``--flag: ...`` for the subcommand's flags (the CLI names
+    what the user typed; the API names its parameters)."""
+    field, sep, rest = message.partition(":")
+    flag = FLAG_OF.get(cmd, {}).get(field)
+    return f"{flag}:{rest}" if sep and flag else message
+
+
 def _summary(args) -> int:
     from .model import load_amber3
     mass = None if args.file_mass else args.mass
@@ -69,20 +107,20 @@ def _out_path(text: str, flag: str = "--out", suffixes=None):
     return out
 
 
-def _load_gait(text: str):
+def _load_gait(text: str, name: str = "gait"):
+    """A gait file, or an error naming the argument ``name``."""
     from pathlib import Path
     from .result import GaitResult
     path = Path(text)
     if not path.exists():
-        raise ValueError(f"gait: no such file {text!r}")
-    if path.is_dir():
-        raise ValueError(f"gait: {text!r} is a directory, expected a gait file (.npz)")
+        raise ValueError(f"{name}: no such file {text!r}")
     try:
         return GaitResult.load(path)
     except ValueError as e:
-        raise ValueError(f"gait: {e}") from None
+        msg = str(e)
+        raise ValueError(f"{name}:{msg.partition(':')[2] if msg.startswith('path:') else ' ' + msg}") from None
     except Exception as e:
-        raise ValueError(f"gait: {text!r} is not a gait file ({type(e).__name__}: {e})") from None
+        raise ValueError(f"{name}: {text!r} is not a gait file written by amber_opt ({type(e).__name__})") from None
 
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
@@ -103,8 +141,14 @@ def _solve(args) -> int:
             last[0] = now
             sys.stderr.write(f"\r  iteration {it:5d}  objective {obj:10.4g}  infeasibility {inf_pr:9.2e}   ")
             sys.stderr.flush()
+    init = _load_gait(args.init, "--init") if args.init else None
+    robot = None
+    if args.mass is not None:
+        from .model import load_amber3
+        robot = load_amber3(total_mass=args.mass)
     gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
-                      progress=None if args.quiet else progress, **parse_kv(args.set, "--set"))
+                      progress=None if args.quiet else progress, initial_guess=init, robot=robot,
+                      **parse_kv(args.set, "--set"))
     if not args.quiet:
         sys.stderr.write("\n")
     path = gait.save(out)
@@ -132,7 +176,10 @@ def _executor(args):
 
 
 def _sweep(args) -> int:
+    from pathlib import Path
     from .sweep import sweep
+    if Path(args.store).exists() and not Path(args.store).is_dir():
+        raise ValueError(f"--store: {args.store!r} is a file; a sweep store is a directory")
     terrain = parse_terrain(args.terrain)
     nodes = _parse_nodes(args.nodes)
     r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
@@ -192,7 +239,7 @@ def _plot(args) -> int:
             sweeps[label] = r
         plots.cot_histogram(sweeps, out=out, paper_best={k: v[0] for k, v in PAPER.items()})
     else:
-        gait = _load_gait(args.path)
+        gait = _load_gait(args.path, "path")
         kind = args.kind or "overview"
         plots.plot_gait(gait, kind, out=out)
     print(f"wrote {out}")
@@ -218,8 +265,14 @@ def _export(args) -> int:
     out = _out_path(args.out, "--out", (".csv", ".json"))
     if not args.rate > 0:
         raise ValueError(f"--rate: expected a sampling rate in Hz > 0, got {args.rate}")
-    export(gait, out, rate=args.rate)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # said once below, in the CLI's words
+        export(gait, out, rate=args.rate)
     print(f"wrote {out} ({args.rate:g} Hz, one step of {gait.step_time:.3f} s)")
+    if not gait.success:
+        sys.stderr.write(f"amber-opt: warning: {args.gait} did not converge (status {gait.status}); "
+                         "written anyway, marked 'converged: False' in the header\n")
     return 0
 
 
@@ -249,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("summary", help="print the robot model summary", formatter_class=RD,
                        description="Print the AMBER 3 model: mass, dofs, contact frames, standing hip height.\n"
                                    "example: amber-opt summary --mass 33.4")
-    s.add_argument("--mass", type=float, default=33.4, help="total mass in kg (default 33.4, the paper's)")
+    s.add_argument("--mass", type=POS_FLOAT, default=33.4, help="total mass in kg (default 33.4, the paper's)")
     s.add_argument("--file-mass", action="store_true", help="keep the parameter file's masses (28.181 kg)")
     s.set_defaults(func=_summary)
 
@@ -258,11 +311,15 @@ def build_parser() -> argparse.ArgumentParser:
                                    "exit 0: converged, 1: solver failure (file still written), 2: bad input\n"
                                    "examples:\n  amber-opt solve --terrain flat --plot flat.png\n"
                                    "  amber-opt solve --terrain ramp:0.1 --seed 3 --out ramp.npz --ipopt max_iter=2000\n"
-                                   "  amber-opt solve --terrain stairs:0.08,0.5 --plot stairs.png")
+                                   "  amber-opt solve --terrain stairs:0.08,0.5 --plot stairs.png\n"
+                                   "  amber-opt solve --terrain ramp:0.02 --init flat.npz --out ramp.npz   # continuation")
     _common(v)
-    v.add_argument("--seed", type=int, default=0, help="seed of the random initial guess")
-    v.add_argument("--out", default="gait.npz", help="output gait file (.npz)")
+    v.add_argument("--seed", type=NONNEG_INT, default=0, help="seed of the random initial guess (default 0)")
+    v.add_argument("--out", default="gait.npz", help="output gait file (.npz; default %(default)s)")
     v.add_argument("--plot", default=None, metavar="FILE", help="also draw the gait (.png/.svg/.pdf)")
+    v.add_argument("--init", default=None, metavar="GAIT",
+                   help="warm start from a gait file (any node counts, any terrain: resampled); --seed is then unused")
+    v.add_argument("--mass", type=POS_FLOAT, default=None, help="AMBER 3's total mass in kg (default 33.4, the paper's)")
     v.add_argument("--quiet", action="store_true", help="no progress line")
     v.add_argument("--verbose", action="store_true", help="a progress line every iteration")
     v.set_defaults(func=_solve)
@@ -273,12 +330,12 @@ def build_parser() -> argparse.ArgumentParser:
                                    "  amber-opt sweep --terrain ramp:-0.1 --n 50 --store runs/r01 --workers 2\n"
                                    "  amber-opt sweep --terrain flat --n 200 --store runs/flat --scheduler tcp://host:8786")
     _common(w)
-    w.add_argument("--n", type=int, default=200, help="number of runs (default 200, the paper's)")
-    w.add_argument("--seed", type=int, default=0, help="base seed (run i: SeedSequence([seed, i]))")
+    w.add_argument("--n", type=POS_INT, default=200, help="number of runs (default 200, the paper's)")
+    w.add_argument("--seed", type=NONNEG_INT, default=0, help="base seed (run i: SeedSequence([seed, i]); default 0)")
     w.add_argument("--store", required=True, help="directory of the run files")
-    w.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    w.add_argument("--workers", type=POS_INT, default=None, help="local processes (default: one per core)")
     w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
-    w.add_argument("--max-wall-time", type=float, default=300.0, help="per-run limit in s (default 300)")
+    w.add_argument("--max-wall-time", type=POS_FLOAT, default=300.0, help="per-run limit in s (default 300)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_sweep)
 
@@ -286,15 +343,16 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Solve (or resume) the paper's seven terrains and print Table II beside ours.\n"
                                    "examples:\n  amber-opt table2 --seeds 10 --store runs/table2 --plot fig6.png\n"
                                    "  amber-opt table2 --seeds 200 --store runs/table2   # the paper's study")
-    t.add_argument("--seeds", type=int, default=10, help="runs per terrain (default 10; the paper: 200)")
+    t.add_argument("--seeds", type=POS_INT, default=10, help="runs per terrain (default 10; the paper: 200)")
     t.add_argument("--store", default="runs/table2", help="directory of the sweeps (default %(default)s)")
     t.add_argument("--terrains", nargs="*", default=None, help="a subset, e.g. flat ramp:-0.1 stairs:0.08,0.5")
-    t.add_argument("--nodes", default="21,21,21,5")
-    t.add_argument("--workers", type=int, default=None)
-    t.add_argument("--scheduler", default=None, metavar="ADDRESS")
-    t.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    t.add_argument("--nodes", default="21,21,21,5", help="odd node counts per domain (default %(default)s)")
+    t.add_argument("--workers", type=POS_INT, default=None, help="local processes (default: one per core)")
+    t.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
+    t.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="NLP settings for every terrain (see amber_opt.nlp.Settings)")
     t.add_argument("--plot", default=None, metavar="FILE", help="also draw the Fig. 6 histograms")
-    t.add_argument("--quiet", action="store_true")
+    t.add_argument("--quiet", action="store_true", help="no progress bars")
     t.set_defaults(func=_table2)
 
     pl = sub.add_parser("plot", help="draw a gait or a sweep", formatter_class=RD,
@@ -305,7 +363,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "  amber-opt plot runs/table2 --out fig6.png --kind histogram")
     pl.add_argument("path", help="gait file (.npz) or sweep directory")
     pl.add_argument("--out", required=True, help="image file (.png/.svg/.pdf)")
-    pl.add_argument("--kind", default=None, choices=["overview", "joints", "phase", "tiles", "forces", "histogram"])
+    pl.add_argument("--kind", default=None, choices=["overview", "joints", "phase", "tiles", "forces", "histogram"],
+                    help="what to draw (default: overview for a gait, histogram for a sweep)")
     pl.set_defaults(func=_plot)
 
     an = sub.add_parser("animate", help="a GIF of several steps", formatter_class=RD,
@@ -313,8 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "example: amber-opt animate gait.npz --out walk.gif --steps 4")
     an.add_argument("gait", help="gait file (.npz)")
     an.add_argument("--out", required=True, help="GIF file")
-    an.add_argument("--steps", type=int, default=4)
-    an.add_argument("--fps", type=int, default=25)
+    an.add_argument("--steps", type=POS_INT, default=4, help="steps to show (default 4)")
+    an.add_argument("--fps", type=POS_INT, default=25, help="frames per second (default 25)")
     an.set_defaults(func=_animate)
 
     ex = sub.add_parser("export", help="resampled trajectories for a controller", formatter_class=RD,
@@ -322,7 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "example: amber-opt export gait.npz --out gait.csv --rate 1000")
     ex.add_argument("gait", help="gait file (.npz)")
     ex.add_argument("--out", required=True, help=".csv or .json")
-    ex.add_argument("--rate", type=float, default=1000.0, help="samples per second (default 1000)")
+    ex.add_argument("--rate", type=POS_FLOAT, default=1000.0, help="samples per second (default 1000)")
     ex.set_defaults(func=_export)
 
     ck = sub.add_parser("check", help="verify a gait (dynamics, penetration, cone, periodicity, COT)",
@@ -341,8 +400,8 @@ def main(argv=None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (ValueError, TypeError, FileNotFoundError) as e:
-        sys.stderr.write(f"amber-opt: error: {e}\n")
+    except (ValueError, TypeError, FileNotFoundError, FileExistsError) as e:
+        sys.stderr.write(f"amber-opt: error: {_name_the_flag(args.cmd, str(e))}\n")
         return 2
     except KeyboardInterrupt as e:
         sys.stderr.write(f"amber-opt: interrupted{': ' + str(e) if str(e) else ''}\n")

@@ -17,6 +17,10 @@ import numpy as np
 from .hermite_simpson import hermite, hermite_rate
 
 
+class NotConvergedWarning(UserWarning):
+    """An exported gait did not converge."""
+
+
 UNITS = {"t": "s", "domain": "-", "x": "m", "z": "m", "pitch": "rad"}
 
 
@@ -74,8 +78,16 @@ def resample(gait, rate: float = 1000.0) -> dict:
 
 
 def export(gait, out, rate: float = 1000.0, robot=None) -> Path:
-    """Write the resampled gait to ``out`` (.csv or .json); returns the path."""
+    """Write the resampled gait to ``out`` (.csv or .json); returns the path.
+
+    A gait that did not converge is written with ``converged: False`` in the
+    header and a warning (``NotConvergedWarning``): it need not satisfy its
+    dynamics or contacts."""
     out = Path(out)
+    if not gait.success:
+        import warnings
+        warnings.warn(f"exporting a gait that did not converge (status {gait.status}); it need not satisfy "
+                      "its dynamics or contacts", NotConvergedWarning, stacklevel=2)
     if out.suffix.lower() not in (".csv", ".json"):
         raise ValueError(f"out: expected a .csv or .json file name, got {str(out)!r}")
     robot = robot if robot is not None else gait.robot()
@@ -87,6 +99,7 @@ def export(gait, out, rate: float = 1000.0, robot=None) -> Path:
     data = np.column_stack([S["t"], S["domain"], S["q"], S["v"], S["u"], S["forces"]])
     meta = dict(source="amber_opt gait export", terrain=repr(gait.terrain), rate_hz=float(rate),
                 step_time=float(gait.step_time), cot=float(gait.cot), status=gait.status,
+                converged=bool(gait.success),
                 interpolation="q: cubic Hermite of q with v; v: its time derivative; u, forces: quadratic "
                               "over each Hermite-Simpson interval; forces in the world frame",
                 one_step="the next step repeats this one with the legs swapped and x advanced by the step length")

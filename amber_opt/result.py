@@ -87,9 +87,23 @@ class GaitResult:
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"path: no such gait file {str(path)!r}")
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {k: z[k] for k in cls._ARRAYS if k in z}
+        if path.is_dir():
+            raise ValueError(f"path: {str(path)!r} is a directory, expected a gait file (.npz)")
+        not_ours = f"path: {str(path)!r} is not a gait file written by amber_opt"
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if not hasattr(z, "files") or "meta" not in z.files:
+                    raise ValueError(not_ours + " (no gait header in it)")
+                meta = json.loads(str(z["meta"]))
+                arrays = {k: z[k] for k in cls._ARRAYS if k in z}
+        except ValueError as e:
+            if str(e).startswith(not_ours):
+                raise
+            raise ValueError(not_ours + " (not an .npz archive of arrays)") from None
+        except (OSError, EOFError) as e:
+            raise ValueError(f"{not_ours} ({type(e).__name__}: {e})") from None
+        if not isinstance(meta, dict) or "terrain" not in meta or "nodes" not in meta:
+            raise ValueError(not_ours + " (its header lacks the terrain and nodes)")
         names = {f.name for f in dataclasses.fields(cls)}
         if "q" not in arrays:
             raise ValueError(f"path: {str(path)!r} holds no trajectories (a sweep keeps them for converged "

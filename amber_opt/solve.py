@@ -116,15 +116,17 @@ class _Callbacks:
         return not (self.interrupted or self.exc is not None)
 
 
-def _check_guess(initial_guess, n):
+def _check_guess(initial_guess, nlp):
+    """x0 from ``initial_guess``: a GaitResult (at any node counts: resampled,
+    :func:`amber_opt.nlp.guess.guess_from_gait`) or a vector of length ``nlp.n``."""
     if initial_guess is None:
         return None
     if isinstance(initial_guess, GaitResult):
-        x = np.asarray(initial_guess.x, float)
-    else:
-        x = np.asarray(initial_guess, float)
-    if x.ndim != 1 or x.shape[0] != n:
-        raise ValueError(f"initial_guess: expected a GaitResult or a vector of length {n}, got shape {x.shape}")
+        from .nlp.guess import guess_from_gait
+        return guess_from_gait(nlp, initial_guess)
+    x = np.asarray(initial_guess, float)
+    if x.ndim != 1 or x.shape[0] != nlp.n:
+        raise ValueError(f"initial_guess: expected a GaitResult or a vector of length {nlp.n}, got shape {x.shape}")
     return x
 
 
@@ -142,7 +144,9 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     nodes : tuple of odd int
         Collocation nodes per domain.
     initial_guess : GaitResult or array, optional
-        Warm start.
+        Warm start. A GaitResult may come from other node counts or another
+        terrain: it is resampled through its collocation polynomials
+        (:func:`amber_opt.nlp.guess.guess_from_gait`); ``seed`` is then unused.
     ipopt_options : dict, optional
         Passed to IPOPT over :data:`DEFAULT_IPOPT`.
     robot : RobotModel, optional
@@ -204,7 +208,7 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     if not isinstance(seed, (int, np.integer)):
         raise TypeError(f"seed: expected an int, got {seed!r}")
     nlp = GaitNLP(terrain, nodes=nodes, robot=robot, **settings)
-    x0 = _check_guess(initial_guess, nlp.n)
+    x0 = _check_guess(initial_guess, nlp)
     if x0 is None:
         x0 = nlp.random_guess(int(seed), kind=guess)
     else:

@@ -32,12 +32,12 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
            executor=None, progress: bool = True, verify_runs: bool = True, log=print, **settings) -> dict:
     """Solve (or resume) each terrain from ``seeds`` guesses; rows and trends.
 
-    Each terrain's sweep is stored in ``store/<terrain>`` (base seed 0).
+    Each terrain's sweep is stored in ``store/<terrain>`` (base seed 0). The
+    best row is the lowest-COT *verified* gait (every converged run is verified
+    in its sweep) when ``verify_runs``, else the lowest-COT converged one.
     """
-    from .result import GaitResult
     from .sweep import sweep
     from .terrain import parse_terrain
-    from .verify import verify
     terrains = list(PAPER) if terrains is None else list(terrains)
     rows, sweeps = [], {}
     for name in terrains:
@@ -47,10 +47,9 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
                   executor=executor, progress=progress, **settings)
         sweeps[name] = r
         ok = r.converged
-        ver = None
-        if verify_runs:
-            ver = sum(bool(verify(GaitResult.load(r.store / f"run_{rec['index']:06d}.npz")).ok) for rec in ok)
-        best = min(ok, key=lambda x: x["cot"]) if ok else None
+        ver = len(r.verified) if verify_runs else None
+        pool = r.verified if verify_runs else ok
+        best = min(pool, key=lambda x: x["cot"]) if pool else None
         paper = PAPER.get(name, (None, None, None))
         row = dict(terrain=name, repr=repr(terrain), runs=r.n, converged=len(ok), verified=ver,
                    counts=r.counts(), wall=time.time() - t0,
@@ -116,6 +115,9 @@ def format_table2(res: dict) -> str:
                      f"[{dt}] | {row['converged']}/{row['runs']} | {row['verified']}")
     lines.append("")
     lines.append("the paper's trends on our best gaits:")
+    if not res["trends"]:
+        lines.append("  none can be checked from these terrains (the ramp trends need flat and the ramps "
+                     "of one slope sign or magnitude, the stairs trend stairs and one other terrain)")
     for t in res["trends"]:
         vals = ", ".join(f"{k} {v:.4g}" for k, v in t["values"].items())
         lines.append(f"  {'holds' if t['holds'] else 'FAILS'}  {t['trend']}: {vals}")

@@ -11,7 +11,11 @@ Store layout (``DIR``)::
     sweep.json         the parameters every run shares (terrain repr, nodes,
                        settings, IPOPT options, guess kind, package version)
     run_000012.npz     run 12: its parameters and result (GaitResult.save
-                       format; trajectories kept for converged runs only)
+                       format; trajectories kept for converged runs only,
+                       and not at all with keep_trajectories=False)
+
+Every converged run is checked by :func:`amber_opt.verify` in its worker; the
+record says whether it passed (``verified``) and which checks failed.
 
 Each run file is written atomically (temporary file, then ``os.replace``), in
 the main process as each run finishes, so an interrupted sweep (Ctrl-C, a
@@ -45,7 +49,7 @@ from .terrain import as_terrain, terrain_from_repr
 
 #: the fields of every per-run record (public: SweepResult.table() rows)
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
-                 "step_time", "speed", "step_length", "max_violation", "error")
+                 "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error")
 
 DEFAULT_WALL_TIME = 300.0
 
@@ -72,21 +76,30 @@ def _solve_run(params: dict, i: int):
         g = solve_gait(terrain_from_repr(params["terrain"]), seed=run_seed(params["seed"], i),
                        nodes=tuple(params["nodes"]), ipopt_options=dict(params["ipopt_options"]),
                        guess=params["guess"], **params["settings"])
+        if g.success:  # every converged run is checked independently (verify), here in the worker
+            from .verify import verify
+            rep = verify(g)
+            g.stats["verify"] = dict(ok=bool(rep.ok), failed=[c.name for c in rep.checks if not c.passed])
         return i, g, None
     except Exception:  # recorded as a failed run, the sweep goes on
         return i, None, traceback.format_exc()
 
 
 def _record(i: int, seed: int, g=None, error: str | None = None, status: str | None = None) -> dict:
+    """One run's record (the fields of ``RECORD_FIELDS``). ``verified``: whether a
+    converged run passed :func:`amber_opt.verify` (None if it did not converge),
+    ``verify_failed`` the names of the checks it failed."""
     if g is None:
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
-                    step_length=math.nan, max_violation=math.nan, error=error)
+                    step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error)
+    ver = g.stats.get("verify") if g.success else None
     return dict(index=i, seed=seed, success=bool(g.success), status=g.status, cot=float(g.cot),
                 solve_time=float(g.solve_time), iterations=int(g.iterations), dt=[float(d) for d in g.dt],
                 durations=[] if g.durations is None else [float(d) for d in g.durations],
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
-                max_violation=float(g.max_violation), error=g.error)
+                max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
+                verify_failed=[] if ver is None else list(ver["failed"]), error=g.error)
 
 
 @dataclass
@@ -110,6 +123,11 @@ class SweepResult:
         return [r for r in self.records if r["success"]]
 
     @property
+    def verified(self) -> list:
+        """Converged runs that passed :func:`amber_opt.verify`."""
+        return [r for r in self.converged if r.get("verified")]
+
+    @property
     def cots(self) -> np.ndarray:
         """COT of every converged run."""
         return np.array([r["cot"] for r in self.converged])
@@ -121,9 +139,11 @@ class SweepResult:
             out[r["status"]] = out.get(r["status"], 0) + 1
         return out
 
-    def best(self):
-        """The converged run with the lowest COT, as a GaitResult (None if none converged)."""
-        ok = self.converged
+    def best(self, verified: bool = False):
+        """The converged run with the lowest COT, as a GaitResult (None if none
+        converged); ``verified=True``: among the runs that passed ``verify``.
+        A store written with ``keep_trajectories=False`` holds none: an error says so."""
+        ok = self.verified if verified else self.converged
         if not ok:
             return None
         r = min(ok, key=lambda r: r["cot"])
@@ -206,13 +226,13 @@ def _load_store(store: Path, params: dict) -> dict:
     return out
 
 
-def _write_run(store: Path, rec: dict, g, params: dict):
+def _write_run(store: Path, rec: dict, g, params: dict, keep_trajectories: bool = True):
     """One run file, atomically: the GaitResult format plus the sweep record
     (trajectories for converged runs only)."""
     path = _run_path(store, rec["index"])
     extra = dict(sweep_record=rec, sweep_params=params)
     if g is not None:
-        g.save(path, extra=extra, trajectories=g.success)
+        g.save(path, extra=extra, trajectories=g.success and keep_trajectories)
         return
     tmp = path.with_name(path.name + ".part.npz")
     np.savez(tmp, meta=np.array(json.dumps(extra)))
@@ -233,7 +253,7 @@ def load_sweep(store) -> SweepResult:
 def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Executor | None = None,
           nodes=(21, 21, 21, 5), progress: bool = True, workers: int | None = None,
           max_wall_time: float = DEFAULT_WALL_TIME, guess: str = "rand", ipopt_options: dict | None = None,
-          **solve_settings) -> SweepResult:
+          keep_trajectories: bool = True, **solve_settings) -> SweepResult:
     """Solve ``terrain`` from ``n`` seeded random guesses; resumable, parallel.
 
     Parameters
@@ -257,6 +277,10 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
     guess : str, default "rand"
         Guess kind (see :meth:`GaitNLP.random_guess`).
     ipopt_options : dict, optional
+    keep_trajectories : bool, default True
+        Store the trajectories of converged runs. False keeps only each run's
+        record and figures (a few kB a run instead of about 70 kB at paper
+        nodes: a study's store small enough to keep under version control).
     **solve_settings
         NLP settings (:class:`amber_opt.nlp.Settings`), the same for every run.
     """
@@ -287,7 +311,7 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
         rec = _record(i, run_seed(seed, i), g, err, status)
         done[i] = rec
         if store_p is not None:
-            _write_run(store_p, rec, g, params)
+            _write_run(store_p, rec, g, params, keep_trajectories)
         elif g is not None and g.success:
             gaits[i] = g
         if rec["success"]:

@@ -78,19 +78,27 @@ def test_table2_small(tmp_path):
     (["solve", "--terrain", "moon"], "--terrain"),
     (["solve", "--terrain", "ramp:abc"], "--terrain"),
     (["solve", "--terrain", "stairs:0.1,x"], "--terrain"),
-    (["solve", "--nodes", "4,5,5,3"], "nodes"),
+    (["solve", "--nodes", "4,5,5,3"], "--nodes:"),
+    (["solve", "--seed", "-1"], "--seed"),
+    (["solve", "--mass", "-3"], "--mass"),
+    (["solve", "--init", "/no/such/gait.npz"], "--init"),
+    (["sweep", "--workers", "0", "--store", "/tmp/amber_opt_bad_sweep"], "--workers"),
+    (["sweep", "--store", "README.md"], "--store"),
+    (["table2", "--seeds", "0"], "--seeds"),
+    (["animate", "/no/such/gait.npz", "--out", "x.gif", "--fps", "0"], "--fps"),
     (["solve", "--nodes", "a,b"], "--nodes"),
     (["solve", "--out", "/no/such/dir/g.npz"], "--out"),
     (["solve", "--out", "/proc/g.npz"], "--out"),
     (["solve", "--plot", "g.bmp"], "--plot"),
     (["solve", "--set", "mu=-1"], "mu"),
-    (["sweep", "--terrain", "flat", "--n", "0", "--store", "/tmp/amber_opt_bad_sweep"], "n"),
-    (["plot", "/no/such/gait.npz", "--out", "x.png"], "path"),
-    (["plot", "README.md", "--out", "x.png"], "gait"),
+    (["sweep", "--terrain", "flat", "--n", "0", "--store", "/tmp/amber_opt_bad_sweep"], "--n"),
+    (["plot", "/no/such/gait.npz", "--out", "x.png"], "path:"),
+    (["plot", "README.md", "--out", "x.png"], "path: 'README.md' is not a gait file written by amber_opt"),
+    (["check", "README.md"], "gait: 'README.md' is not a gait file written by amber_opt"),
     (["animate", "/no/such/gait.npz", "--out", "x.gif"], "gait"),
     (["export", "/no/such/gait.npz", "--out", "x.csv"], "gait"),
     (["check", "/no/such/gait.npz"], "gait"),
-    (["table2", "--terrains", "moon"], "--terrain"),
+    (["table2", "--terrains", "moon"], "--terrains:"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_exit_2(args, word):
@@ -108,6 +116,29 @@ def test_bad_output_of_file_commands(gait_file, tmp_path):
 
 
 def test_help_on_every_subcommand():
+    from amber_opt.cli import build_parser
     for cmd in ("solve", "sweep", "table2", "plot", "animate", "export", "check", "summary"):
         r = run(cmd, "--help")
         assert r.returncode == 0 and "example" in r.stdout, cmd
+    # every option of every subcommand has help text
+    sub = next(a for a in build_parser()._actions if a.dest == "cmd")
+    for name, p in sub.choices.items():
+        for a in p._actions:
+            if a.option_strings and a.dest != "help":
+                assert a.help, f"{name} {a.option_strings[0]} has no help"
+
+
+def test_not_pickle_advice_for_foreign_files(tmp_path):
+    (tmp_path / "x.npz").write_text("hello")
+    r = run("check", str(tmp_path / "x.npz"))
+    assert r.returncode == 2 and "allow_pickle" not in r.stderr and "not a gait file" in r.stderr
+
+
+def test_export_of_unconverged_gait_warns(tmp_path):
+    g = tmp_path / "g.npz"
+    r = run("solve", "--nodes", "5,5,5,3", "--ipopt", "max_iter=5", "--out", str(g), "--quiet")
+    assert r.returncode == 1 and g.exists()
+    out = tmp_path / "g.csv"
+    r = run("export", str(g), "--out", str(out))
+    assert r.returncode == 0 and "did not converge" in r.stderr
+    assert "# converged: False" in out.read_text()

@@ -227,3 +227,19 @@ def test_summary(small):
     assert s["equality"] + s["inequality"] == s["constraints"]
     assert sum(s["rows_per_block"].values()) == small.m_all
     assert sum(s["rows_per_block_bounded"].values()) == small.m
+
+
+def test_band_between_nodes_bounds_only_pairs_active_at_both_nodes():
+    """The setting adds an upper bound +band to the between-node rows of points active at both
+    nodes of a pair, and changes nothing else."""
+    a = GaitNLP(Flat(), nodes=SMALL)
+    b = GaitNLP(Flat(), nodes=SMALL, band_between_nodes=True)
+    o0, o1 = a.row_offsets["midpoint_distance"]
+    (cla, cua), (clb, cub) = a.bounds_all(), b.bounds_all()
+    mid = next(blk for blk in a.blocks if blk.name == "midpoint_distance")
+    A = a.schedule.active
+    both = (A[mid.pairs[:, 0]] & A[mid.pairs[:, 1]]).ravel()
+    assert both.any() and not both.all()
+    assert np.all(cub[o0:o1][both] == a.settings.band_position) and np.all(np.isinf(cua[o0:o1][both]))
+    assert np.array_equal(cua[o0:o1][~both], cub[o0:o1][~both]) and np.array_equal(cla, clb)
+    assert np.array_equal(np.delete(cua, np.arange(o0, o1)), np.delete(cub, np.arange(o0, o1)))

@@ -170,3 +170,35 @@ def test_verify_catches_each_defect(gait, check):
     assert verify(gait)[check].passed
     rep = verify(_broken(gait, check))
     assert not rep[check].passed and not rep.ok
+
+
+def test_guess_from_a_gait_at_other_nodes(gait):
+    """A (9, 9, 9, 3) gait as the guess of a (13, 13, 13, 5) problem: durations kept,
+    q at the domain ends unchanged, q and v at the new nodes on the old Hermite cubics;
+    and the refined problem converges from it."""
+    from amber_opt.nlp.guess import guess_from_gait
+    from amber_opt.hermite_simpson import hermite
+    nlp = GaitNLP(Flat(), nodes=(13, 13, 13, 5))
+    x = guess_from_gait(nlp, gait)
+    U = nlp.unpack(x)
+    starts = np.r_[0, np.cumsum(gait.nodes)]
+    for n, D in enumerate(U):
+        if D["dt"] > nlp.lb[nlp.layout.dt_idx[n]]:   # (a duration below the new dt bound is clipped up)
+            assert D["dt"] * (len(D["q"]) - 1) / 2 == pytest.approx(gait.durations[n], rel=1e-12)
+        old = np.arange(starts[n], starts[n + 1])
+        assert np.allclose(D["q"][0], gait.q[old[0]]) and np.allclose(D["q"][-1], gait.q[old[-1]])
+        # new node 1 (1/12 of the domain) lies 2/3 of the way through the old node pair (0, 1) (1/8 each)
+        h = gait.t[old[1]] - gait.t[old[0]]
+        q_in = hermite(gait.q[old[0]], gait.v[old[0]], gait.q[old[1]], gait.v[old[1]], h, np.array([2 / 3]))[0]
+        if len(D["q"]) == 13:
+            qi = nlp.layout.idx(nlp.layout.sl_q)[0]
+            assert np.allclose(np.clip(q_in, nlp.lb[qi], nlp.ub[qi]), D["q"][1])
+    g = solve_gait(Flat(), nodes=(13, 13, 13, 5), initial_guess=gait)
+    assert g.success and g.iterations < 300, g.summary()
+    with pytest.raises(ValueError, match="initial_guess"):
+        guess_from_gait(nlp, _shorter(gait))
+
+
+def _shorter(gait):
+    import dataclasses
+    return dataclasses.replace(gait, x=gait.x[:-3])

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from amber_opt import Flat, GaitResult, Ramp, sweep
-from amber_opt.sweep import StoreMismatch, _solve_run, run_seed
+from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
 
 TINY = (5, 5, 5, 3)
-# 230 iterations: runs 0, 2, 3, 4 converge (212-221 iterations, measured), run 1
+# at these nodes band_between_nodes=True converges far more often than the default;
+# with 230 iterations runs 0, 2, 3, 4 converge (212-221 iterations, measured), run 1
 # stops at the limit (it needs 261); either way a deterministic record, about 3 s a run
-FAST = dict(nodes=TINY, ipopt_options={"max_iter": 230}, progress=False)
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 230}, progress=False, band_between_nodes=True)
 
 
 def _key(rec):
@@ -46,6 +47,8 @@ def test_resume_solves_only_missing_runs(tmp_path):
     for r in d.table():
         for k in ("seed", "success", "status", "cot", "solve_time", "iterations", "dt", "step_time", "speed"):
             assert k in r
+        assert set(r) == set(RECORD_FIELDS)
+        assert (r["verified"] is None) == (not r["success"])   # converged runs are verified, others not
     assert sum(d.counts().values()) == 5
     # each run file holds its parameters; converged ones load as a GaitResult
     for rec in d.records:
@@ -205,3 +208,16 @@ def test_workers_exit_when_the_sweep_is_killed_hard(tmp_path):
     finally:
         if p.poll() is None:
             p.kill()
+
+
+def test_store_without_trajectories_is_small_and_says_so(tmp_path):
+    with ThreadPoolExecutor(2) as ex:
+        r = sweep(Flat(), n=2, seed=0, store=tmp_path / "s", executor=ex, keep_trajectories=False, **FAST)
+    assert r.converged and all(rec["verified"] in (True, False) for rec in r.converged)
+    for p in (tmp_path / "s").glob("run_*.npz"):
+        with np.load(p) as z:
+            assert "q" not in z.files
+        assert p.stat().st_size < 20_000
+    with pytest.raises(ValueError, match="no trajectories"):
+        r.best()
+    assert len(r.verified) <= len(r.converged)

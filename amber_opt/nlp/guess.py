@@ -127,3 +127,54 @@ def random_guess(nlp, seed: int = 0, kind: str = "rand") -> np.ndarray:
     else:
         raise ValueError(f"kind: expected 'rand', 'uniform' or 'structured', got {kind!r}")
     return np.clip(x, lb, ub)
+
+
+def guess_from_gait(nlp, gait) -> np.ndarray:
+    """A guess for ``nlp`` from a solved gait at any node counts (warm start,
+    refinement, continuation to another terrain or speed).
+
+    Each domain keeps its duration; the new nodes are evenly spaced in it.
+    q and v come from the cubic Hermite of q with v between the gait's nodes
+    (what its collocation implies), the other node fields (a, u, forces,
+    gamma, power slacks) by linear interpolation in time; impulses and the
+    COM travel are copied. The result is clipped into ``nlp``'s bounds.
+    Same node counts: the gait's own x (clipped).
+    """
+    from ..hermite_simpson import hermite, hermite_rate
+    from .layout import Layout
+    L = nlp.layout
+    x_old = np.asarray(gait.x, float)
+    if tuple(gait.nodes) == tuple(nlp.nodes) and x_old.shape == (L.n,):
+        return np.clip(x_old, nlp.lb, nlp.ub)
+    if len(gait.nodes) != len(nlp.nodes):
+        raise ValueError(f"initial_guess: the gait has {len(gait.nodes)} domains, the problem {len(nlp.nodes)}")
+    Lo = Layout(L.nq, L.nv, L.nu, L.nc, tuple(gait.nodes), L.impulse_points, power_slacks=L.power_slacks)
+    if x_old.shape != (Lo.n,):
+        raise ValueError(f"initial_guess: the gait's x (length {x_old.size}) does not fit this problem's layout at "
+                         f"its nodes {tuple(gait.nodes)} (length {Lo.n}): other settings (power, robot)?")
+    Xo = Lo.node_view(x_old)
+    x = np.zeros(L.n)
+    X = L.node_view(x)
+    for n, (old, new) in enumerate(zip(Lo.domain_nodes, L.domain_nodes)):
+        dt_old = x_old[Lo.dt_idx[n]]
+        h_old = dt_old / 2
+        D = h_old * (len(old) - 1)                       # the domain's duration
+        t_old = h_old * np.arange(len(old))
+        t_new = np.linspace(0.0, D, len(new))
+        x[L.dt_idx[n]] = 2 * D / (len(new) - 1)
+        j = np.clip(np.searchsorted(t_old, t_new, side="right") - 1, 0, len(old) - 2)
+        s = np.where(h_old > 0, (t_new - t_old[j]) / max(h_old, 1e-300), 0.0)
+        for r, (k, sk) in enumerate(zip(j, s)):
+            a, b = Xo[old[k]], Xo[old[k + 1]]
+            qa, va, qb, vb = a[L.sl_q], a[L.sl_v], b[L.sl_q], b[L.sl_v]
+            row = (1 - sk) * a + sk * b                  # linear in every field ...
+            if h_old > 0:                                # ... but q, v on the Hermite cubic
+                row[L.sl_q] = hermite(qa, va, qb, vb, h_old, np.array([sk]))[0]
+                row[L.sl_v] = hermite_rate(qa, va, qb, vb, h_old, np.array([sk]))[0]
+            X[new[r]] = row
+        for c, (it, inn) in L.imp_idx[n].items():
+            ot, on = Lo.imp_idx[n][c]
+            x[it], x[inn] = x_old[ot], x_old[on]
+    x[L.node_off[:, None] + np.arange(L.node_size)[None, :]] = X
+    x[L.d_idx] = x_old[Lo.d_idx]
+    return np.clip(x, nlp.lb, nlp.ub)

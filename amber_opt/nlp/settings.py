@@ -60,6 +60,16 @@ class Settings:
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
         index1: |gamma| bound at active nodes (m/s).
+    band_between_nodes : bool, default False
+        index1: also bound the between-node distance of a point active at both
+        nodes of a pair from above (``<= band_position``), so the drift band
+        holds between nodes, not only at them. Measured (benchmarks/README.md,
+        speed table): at (9, 9, 9, 3) it turns most "active-point drift"
+        failures of ``verify`` into passes (verified of converged, seeds 0-9:
+        flat 4/9 -> 5/9, Ramp(0.2) 2/8 -> 6/7, Stairs(0.08) 1/8 -> 6/7); at the
+        paper's nodes on flat ground, where no gait failed that check, it cost
+        convergence (seeds 0-19: 17/20 converged, 15 verified, against 20/20,
+        all verified), so it is off by default.
     sole_points : int, default 3
         On terrains that are not planar (stairs): points of each sole, evenly
         between heel and toe, kept above the surface at every node and, with
@@ -127,6 +137,7 @@ class Settings:
     midpoint_samples: int = 3
     band_position: float = 1e-4
     band_velocity: float = 1e-3
+    band_between_nodes: bool = False
     sole_points: int = 3
 
     @classmethod
@@ -168,6 +179,9 @@ class Settings:
             raise ValueError(f"midpoint_samples: expected an integer >= 1, got {self.midpoint_samples!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
+        for name in ("midpoint_clearance", "band_between_nodes"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}: expected True or False, got {getattr(self, name)!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

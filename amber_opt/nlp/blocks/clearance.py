@@ -58,17 +58,19 @@ class MidpointDistance(Block):
 
     def bounds(self, sched, settings):
         """``>= 0`` where the point is active at neither node of the pair; where
-        it is active at one, ``>= -band_position`` (index1) or free; where it is
-        active at both (it stays in contact), within ``+-band_position``
-        (index1: the drift band holds between nodes too, not only at them) or free."""
+        it is active at one, ``>= -band_position`` (index1) or free. With
+        ``band_between_nodes`` (index1), where it is active at both nodes (it
+        stays in contact) also ``<= band_position``: the drift band then holds
+        between nodes too, not only at them."""
         act = sched.active_at_either(self.pairs)
         hi = np.full(act.shape, INF)
         if sched.transcription == "index1":
             bp = settings.band_position
             lo = np.where(act, -bp, 0.0)
-            A = sched.active
-            both = A[self.pairs[:, 0]] & A[self.pairs[:, 1]]
-            hi[both] = bp
+            if settings.band_between_nodes:
+                A = sched.active
+                both = A[self.pairs[:, 0]] & A[self.pairs[:, 1]]
+                hi[both] = bp
         else:
             lo = np.where(act, -INF, 0.0)
         return lo.ravel(), hi.ravel()

@@ -1,0 +1,112 @@
+"""The paper's study at its scale: 200 random guesses on each Table II terrain.
+
+    python benchmarks/study200.py [--n 200] [--chunk 20] [--terrains flat ramp:-0.2 ...] [--workers 2]
+        [--git-commit] [--best 3]
+
+Each terrain is a resumable sweep (amber_opt.sweep, base seed 0, run i from
+guess seed run_seed(0, i), the defaults, the paper's nodes) stored without
+trajectories (a few kB a run) in ``results/study200/store/<terrain>/``; that
+store is the study's truth and is kept under version control, so the study
+can be interrupted any number of times, on any machine with a clone, and
+resumes where it stopped. The sweep grows in chunks of ``--chunk`` runs;
+after each chunk the records are written to ``results/study200/<terrain>.jsonl``
+(one JSON object per run: seed, status, success, cot, durations, dt,
+iterations, solve_time, verified, verify_failed, ...) and, with
+``--git-commit``, committed. ``--best K``: once a terrain has all its runs,
+its K best verified runs are solved again from their seeds (a run is
+deterministic; the COT is checked against the record) and saved with their
+trajectories to ``results/study200/best/<terrain>_<k>.npz``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import header, single_thread_env  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+OUT = HERE / "results" / "study200"
+
+
+def write_records(name, r):
+    """The sweep's records as one JSON line each (sorted by index)."""
+    path = OUT / f"{slug(name)}.jsonl"
+    tmp = path.with_suffix(".jsonl.tmp")
+    with tmp.open("w") as fh:
+        for rec in r.records:
+            fh.write(json.dumps(dict(terrain=name, **rec)) + "\n")
+    tmp.replace(path)
+    return path
+
+
+def slug(name):
+    from amber_opt.study import slug as s
+    return s(name)
+
+
+def git_commit(message):
+    subprocess.run(["git", "add", str(OUT)], cwd=HERE.parent, check=True)
+    if subprocess.run(["git", "diff", "--cached", "--quiet"], cwd=HERE.parent).returncode != 0:
+        subprocess.run(["git", "commit", "-q", "-m", message], cwd=HERE.parent, check=True)
+
+
+def save_best(name, terrain, r, k):
+    from amber_opt import solve_gait
+    best_dir = OUT / "best"
+    best_dir.mkdir(parents=True, exist_ok=True)
+    ranked = sorted(r.verified, key=lambda rec: rec["cot"])[:k]
+    for j, rec in enumerate(ranked):
+        path = best_dir / f"{slug(name)}_{j}.npz"
+        if path.exists():
+            continue
+        g = solve_gait(terrain, seed=rec["seed"], **r.params["settings"])
+        same = g.success and abs(g.cot - rec["cot"]) <= 1e-9 * max(1.0, abs(rec["cot"]))
+        g.save(path, extra=dict(study_record=rec, reproduced=bool(same)))
+        print(f"  best {j}: run {rec['index']} seed {rec['seed']} COT {rec['cot']:.4f} "
+              f"({'reproduced' if same else 'NOT reproduced: COT ' + format(g.cot, '.6g')}) -> {path.name}",
+              flush=True)
+
+
+def main(argv=None):
+    from amber_opt.study import PAPER
+    from amber_opt.sweep import sweep
+    from amber_opt.terrain import parse_terrain
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--n", type=int, default=200, help="runs per terrain (the paper: 200)")
+    p.add_argument("--chunk", type=int, default=20, help="runs added per step before records are written")
+    p.add_argument("--terrains", nargs="*", default=list(PAPER), help="Table II names (default: all seven)")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--git-commit", action="store_true", help="commit the study directory after every chunk")
+    p.add_argument("--best", type=int, default=3, help="best verified gaits kept per finished terrain")
+    a = p.parse_args(argv)
+    single_thread_env()
+    print(header(), flush=True)
+    OUT.mkdir(parents=True, exist_ok=True)
+    for name in a.terrains:
+        terrain = parse_terrain(name)
+        store = OUT / "store" / slug(name)
+        n = 0
+        while n < a.n:
+            n = min(a.n, n + a.chunk)
+            t0 = time.time()
+            r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False)
+            write_records(name, r)
+            ok = r.converged
+            print(f"{name}: {n}/{a.n} runs ({r.solved_now} solved now in {time.time() - t0:.0f} s), "
+                  f"{len(ok)} converged, {len(r.verified)} verified, best COT "
+                  f"{min((x['cot'] for x in r.verified), default=float('nan')):.4f}", flush=True)
+            if a.git_commit and r.solved_now:
+                git_commit(f"study200: {name} {n}/{a.n} runs ({len(ok)} converged, {len(r.verified)} verified)")
+        if a.best:
+            save_best(name, terrain, r, a.best)
+            if a.git_commit:
+                git_commit(f"study200: {name} best {a.best} verified gaits with trajectories")
+
+
+if __name__ == "__main__":
+    main()

@@ -256,18 +256,8 @@ def _terrain_line(ax, terrain, x0, x1):
 
 
 def _steps(gait, robot, steps):
-    """(q rows, step index) over several steps: relabelled, advanced by the step."""
-    dx = gait.q[-1, 0] - gait.q[0, 0]
-    dz = gait.q[-1, 1] - gait.q[0, 1]
-    out = []
-    for s in range(steps):
-        Q = gait.q.copy()
-        if s % 2 == 1:
-            Q = np.array([robot.relabel.q(q) for q in Q])
-        Q[:, 0] += s * dx
-        Q[:, 1] += s * dz
-        out.append(Q)
-    return out
+    """The node configurations of each of ``steps`` steps (GaitResult.on_step)."""
+    return [gait.on_step(s, gait.q) for s in range(steps)]
 
 
 def tiles(gait, out=None, frames: int = 10, steps: int = 1):
@@ -303,14 +293,8 @@ def animate(gait, out, steps: int = 4, fps: int = 30):
     r = _robot(gait)
     from .export import resample
     S = resample(gait, rate=fps)
-    frames_q = []
-    dx, dz = gait.q[-1, 0] - gait.q[0, 0], gait.q[-1, 1] - gait.q[0, 1]
-    for s in range(steps):
-        for q in S["q"]:
-            qq = r.relabel.q(q) if s % 2 else q.copy()
-            qq[0] += s * dx; qq[1] += s * dz
-            frames_q.append(qq)
-    return animate_states(r, np.array(frames_q), gait.terrain, out, fps=fps, title=_title(gait),
+    frames_q = np.concatenate([gait.on_step(s, S["q"]) for s in range(steps)])
+    return animate_states(r, frames_q, gait.terrain, out, fps=fps, title=_title(gait),
                           label=lambda k: f"t = {k / fps:.2f} s, step {k // len(S['q']) + 1}/{steps}")
 
 

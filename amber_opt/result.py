@@ -128,6 +128,23 @@ class GaitResult:
             r = self.__dict__["_robot"] = robot_from_spec(self.robot_spec, self.total_mass)
         return r
 
+    def on_step(self, step: int, q, v=None, a=None, u=None):
+        """The gait's state at step ``step`` of a walk that repeats it (Eq. 8):
+        legs swapped on odd steps, x and z advanced by ``step`` step lengths
+        and rises. ``q`` (nq,) or (K, nq); v, a, u optional. Returns q, or the
+        tuple (q, v, a, u) when any of them is given."""
+        R = self.robot().relabel
+        q = np.array(q, float)
+        odd = step % 2 == 1
+        if odd:
+            q = q[..., R.q_perm]
+        q[..., 0] += step * float(self.q[-1, 0] - self.q[0, 0])
+        q[..., 1] += step * float(self.q[-1, 1] - self.q[0, 1])
+        if v is None and a is None and u is None:
+            return q
+        sw = (lambda y, f: None if y is None else (f(np.asarray(y, float)) if odd else np.array(y, float)))
+        return q, sw(v, lambda y: y[..., R.v_perm]), sw(a, lambda y: y[..., R.v_perm]), sw(u, lambda y: y[..., R.u_perm])
+
     def summary(self) -> str:
         dt = ", ".join(f"{d:.4g}" for d in self.dt)
         lines = [

@@ -15,7 +15,10 @@ iterations, solve_time, verified, verify_failed, ...) and, with
 ``--git-commit``, committed. ``--best K``: once a terrain has all its runs,
 its K best verified runs are solved again from their seeds (a run is
 deterministic; the COT is checked against the record) and saved with their
-trajectories to ``results/study200/best/<terrain>_<k>.npz``.
+trajectories to ``results/study200/best/<terrain>_<k>.npz``. Each chunk's wall
+time is appended to ``results/study200/chunks.jsonl``. The analysis (Fig. 6,
+Table II, the paper's statements, how many guesses a user needs, local
+optima) is ``benchmarks/study200_report.py``.
 """
 from __future__ import annotations
 
@@ -50,9 +53,15 @@ def slug(name):
 
 
 def git_commit(message):
-    subprocess.run(["git", "add", str(OUT)], cwd=HERE.parent, check=True)
-    if subprocess.run(["git", "diff", "--cached", "--quiet"], cwd=HERE.parent).returncode != 0:
-        subprocess.run(["git", "commit", "-q", "-m", message], cwd=HERE.parent, check=True)
+    """Commit the study directory only (other staged work is left alone); a failure
+    (a concurrent commit holding the index lock) is reported and retried next chunk."""
+    try:
+        subprocess.run(["git", "add", "--", str(OUT)], cwd=OUT, check=True, capture_output=True)
+        if subprocess.run(["git", "diff", "--cached", "--quiet", "--", str(OUT)], cwd=OUT).returncode != 0:
+            subprocess.run(["git", "commit", "-q", "-m", message, "--", str(OUT)], cwd=OUT, check=True,
+                           capture_output=True)
+    except subprocess.CalledProcessError as e:
+        print(f"  (git commit failed, records kept on disk: {e.stderr.decode(errors='replace').strip()})", flush=True)
 
 
 def save_best(name, terrain, r, k):
@@ -64,7 +73,8 @@ def save_best(name, terrain, r, k):
         path = best_dir / f"{slug(name)}_{j}.npz"
         if path.exists():
             continue
-        g = solve_gait(terrain, seed=rec["seed"], **r.params["settings"])
+        g = solve_gait(terrain, seed=rec["seed"], nodes=tuple(r.params["nodes"]),
+                       ipopt_options=dict(r.params["ipopt_options"]), guess=r.params["guess"], **r.params["settings"])
         same = g.success and abs(g.cot - rec["cot"]) <= 1e-9 * max(1.0, abs(rec["cot"]))
         g.save(path, extra=dict(study_record=rec, reproduced=bool(same)))
         print(f"  best {j}: run {rec['index']} seed {rec['seed']} COT {rec['cot']:.4f} "
@@ -81,12 +91,17 @@ def main(argv=None):
     p.add_argument("--chunk", type=int, default=20, help="runs added per step before records are written")
     p.add_argument("--terrains", nargs="*", default=list(PAPER), help="Table II names (default: all seven)")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--nodes", default="21,21,21,5", help="node counts per domain (default: the paper's)")
     p.add_argument("--git-commit", action="store_true", help="commit the study directory after every chunk")
     p.add_argument("--best", type=int, default=3, help="best verified gaits kept per finished terrain")
+    p.add_argument("--out", default=None, help="study directory (default benchmarks/results/study200)")
     a = p.parse_args(argv)
+    if a.out:
+        globals()["OUT"] = Path(a.out).resolve()
     single_thread_env()
     print(header(), flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
+    nodes = tuple(int(k) for k in a.nodes.split(","))
     for name in a.terrains:
         terrain = parse_terrain(name)
         store = OUT / "store" / slug(name)
@@ -94,8 +109,13 @@ def main(argv=None):
         while n < a.n:
             n = min(a.n, n + a.chunk)
             t0 = time.time()
-            r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False)
+            r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False,
+                      nodes=nodes)
             write_records(name, r)
+            if r.solved_now:
+                with (OUT / "chunks.jsonl").open("a") as fh:
+                    fh.write(json.dumps(dict(terrain=name, n=n, solved_now=r.solved_now, wall=time.time() - t0,
+                                             workers=a.workers, date=time.strftime("%Y-%m-%d %H:%M:%S"))) + "\n")
             ok = r.converged
             print(f"{name}: {n}/{a.n} runs ({r.solved_now} solved now in {time.time() - t0:.0f} s), "
                   f"{len(ok)} converged, {len(r.verified)} verified, best COT "

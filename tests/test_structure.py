@@ -77,3 +77,13 @@ def test_result_carries_its_hybrid_system(gait, tmp_path):
     # a file from before these fields: the paper's sequence and AMBER 3 at its mass
     old = dataclasses.replace(g, sequence=None, robot_spec=None)
     assert old.contact_sequence() == g.contact_sequence() and old.robot().name == "amber3"
+
+
+def test_on_step_is_the_periodic_map(gait):
+    """Step 1 of the repeated gait starts where step 0 ends (Eq. 8); step 2 is step 0 advanced."""
+    assert np.allclose(gait.on_step(1, gait.q[0]), gait.q[-1], atol=1e-6)
+    Q2 = gait.on_step(2, gait.q)
+    assert np.allclose(Q2[:, 2:], gait.q[:, 2:]) and np.allclose(Q2[:, 0] - gait.q[:, 0], 2 * gait.step_length)
+    q, v, a, u = gait.on_step(1, gait.q[3], gait.v[3], gait.a[3], gait.u[3])
+    R = gait.robot().relabel
+    assert np.allclose(v, R.v(gait.v[3])) and np.allclose(u, R.u(gait.u[3]))

@@ -43,12 +43,7 @@ class Reference:
 
     def at(self, step, tau):
         q, v, a, u, dom = self.local(tau)
-        q = q.copy()
-        if step % 2 == 1:
-            R = self.r.relabel
-            q, v, a, u = R.q(q), R.v(v), R.v(a), R.u(u)
-        q[0] += step * self.dx
-        q[1] += step * self.dz
+        q, v, a, u = self.g.on_step(step, q, v, a, u)
         return q, v, a, u, dom
 
     def tau_of_progress(self, p):

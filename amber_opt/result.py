@@ -13,6 +13,17 @@ import numpy as np
 from .terrain import Terrain, terrain_from_repr
 
 
+def meta_array(meta: dict) -> np.ndarray:
+    """A JSON header as UTF-8 bytes (uint8), the form gait and sweep files store."""
+    return np.frombuffer(json.dumps(meta, default=_json_default).encode("utf-8"), dtype=np.uint8)
+
+
+def read_meta(z) -> dict:
+    """The JSON header of an open .npz (UTF-8 bytes; files of 0.3.0 and before: a numpy string)."""
+    m = z["meta"]
+    return json.loads(m.tobytes().decode("utf-8") if m.dtype == np.uint8 else str(m))
+
+
 @dataclass
 class GaitResult:
     """One solve: status, figures, trajectories (at every node, domain by domain).
@@ -78,7 +89,7 @@ class GaitResult:
         arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
                   if trajectories else {})
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)
+        np.savez(tmp, meta=meta_array(meta), **arrays)
         tmp.replace(path)
         return path
 
@@ -94,7 +105,7 @@ class GaitResult:
             with np.load(path, allow_pickle=False) as z:
                 if not hasattr(z, "files") or "meta" not in z.files:
                     raise ValueError(not_ours + " (no gait header in it)")
-                meta = json.loads(str(z["meta"]))
+                meta = read_meta(z)
                 arrays = {k: z[k] for k in cls._ARRAYS if k in z}
         except ValueError as e:
             if str(e).startswith(not_ours):

@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .result import meta_array, read_meta
 from .terrain import as_terrain, terrain_from_repr
 
 #: the fields of every per-run record (public: SweepResult.table() rows)
@@ -217,7 +218,7 @@ def _load_store(store: Path, params: dict) -> dict:
     for p in sorted(store.glob("run_*.npz")):
         try:
             with np.load(p, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
+                meta = read_meta(z)
         except Exception:  # a torn file cannot exist (atomic writes), but a foreign one may
             continue
         rec = meta.get("sweep_record")
@@ -235,7 +236,7 @@ def _write_run(store: Path, rec: dict, g, params: dict, keep_trajectories: bool 
         g.save(path, extra=extra, trajectories=g.success and keep_trajectories)
         return
     tmp = path.with_name(path.name + ".part.npz")
-    np.savez(tmp, meta=np.array(json.dumps(extra)))
+    np.savez(tmp, meta=meta_array(extra))
     os.replace(tmp, path)
 
 

@@ -1,5 +1,4 @@
 """Multi-start sweeps: seeds, resumable store, executors (process pool, Dask), faults, histograms."""
-import json
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
@@ -8,6 +7,7 @@ import numpy as np
 import pytest
 
 from amber_opt import Flat, GaitResult, Ramp, sweep
+from amber_opt.result import read_meta
 from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
 
 TINY = (5, 5, 5, 3)
@@ -54,7 +54,7 @@ def test_resume_solves_only_missing_runs(tmp_path):
     for rec in d.records:
         path = store / f"run_{rec['index']:06d}.npz"
         with np.load(path) as z:
-            meta = json.loads(str(z["meta"]))
+            meta = read_meta(z)
             assert meta["sweep_params"]["terrain"] == "Flat()" and meta["sweep_params"]["nodes"] == list(TINY)
             assert ("q" in z.files) == rec["success"] == meta["sweep_record"]["success"]
         if rec["success"]:

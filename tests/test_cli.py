@@ -4,6 +4,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow
+
 
 def run(*args, timeout=300):
     return subprocess.run([sys.executable, "-m", "amber_opt.cli", *args], capture_output=True, text=True,

@@ -98,3 +98,55 @@ def test_impulse_points_are_the_points_in_contact_after_each_strike():
     seq = heel_toe_walking()
     # right heel strike: heel and the stance toe; right toe strike: the whole right foot and the left toe
     assert impulse_points(seq, list(FRAMES), PERM) == ((), (1, 2), (1, 2, 3), ())
+
+
+# ---------------------------------------------------------------- blocks alone
+from amber_opt.nlp.blocks import Collocation, FrictionCone, PowerSplit  # noqa: E402
+from amber_opt.nlp.layout import Layout  # noqa: E402
+from types import SimpleNamespace  # noqa: E402
+
+
+def _layout():
+    return Layout(nq=2, nv=2, nu=1, nc=1, nodes=(5, 3), impulse_points=((), ()), power_slacks=2)
+
+
+def test_collocation_is_exact_on_a_cubic():
+    """Hermite-Simpson (Eq. 3) is exact for a cubic q with v = q', a = q'': every row is 0;
+    a perturbed midpoint velocity shows up in the rows of its interval only."""
+    L = _layout()
+    x = np.zeros(L.n)
+    c = np.array([[0.3, -1.0, 0.5, 2.0], [1.0, 0.2, -0.7, 0.4]])        # q_i(t) = sum c_ij t^j
+    t0 = 0.0
+    for n, nodes in enumerate(L.domain_nodes):
+        dt = 0.1 * (n + 1)
+        x[L.dt_idx[n]] = dt
+        for k, g in enumerate(nodes):
+            t = t0 + k * dt / 2
+            o = L.node_off[g]
+            x[o + L.sl_q.start:o + L.sl_q.stop] = c @ t ** np.arange(4)
+            x[o + L.sl_v.start:o + L.sl_v.stop] = c[:, 1:] @ (np.arange(1, 4) * t ** np.arange(3))
+            x[o + L.sl_a.start:o + L.sl_a.stop] = c[:, 2:] @ (np.array([2, 6]) * t ** np.arange(2))
+        t0 += (len(nodes) - 1) * dt / 2
+    blk = Collocation(L)
+    E = SimpleNamespace(x=x, X=L.node_view(x))
+    assert blk.values(E).shape == (blk.rows,) and np.abs(blk.values(E)).max() < 1e-12
+    o = L.node_off[L.domain_nodes[0][1]]
+    x[o + L.sl_v.start] += 1e-3
+    r = blk.values(SimpleNamespace(x=x, X=L.node_view(x))).reshape(-1, 4, L.nv)
+    assert np.abs(r[0]).max() > 1e-5 and np.abs(r[1:]).max() < 1e-12
+
+
+def test_friction_cone_and_power_split_values():
+    L = _layout()
+    x = np.random.default_rng(0).normal(size=L.n)
+    X = L.node_view(x)
+    lam = X[:, L.sl_lam].reshape(L.N, 1, 3)
+    cone = FrictionCone(L, 0.6)
+    assert np.allclose(cone.values(SimpleNamespace(lam=lam)), (0.6 * lam[..., 0] - lam[..., 1] - lam[..., 2]).ravel())
+    pw = PowerSplit(L, [1])
+    E = SimpleNamespace(s=X[:, L.sl_s], u=X[:, L.sl_u], v=X[:, L.sl_v])
+    assert np.allclose(pw.values(E), (E.s[:, 0] - E.s[:, 1] - E.u[:, 0] * E.v[:, 1]))
+    # bounds come from the schedule: the cone is >= 0 where active, free elsewhere
+    S = SimpleNamespace(active=np.array([[True], [False], [True], [False], [False], [True], [True], [False]]))
+    lo, hi = cone.bounds(S, None)
+    assert np.array_equal(lo == 0, S.active.ravel()) and np.isinf(hi).all()

@@ -9,6 +9,8 @@ pytest.importorskip("mujoco")
 import amber_opt  # noqa: E402
 from amber_opt.sim import ModelMismatch, PDController, check_agreement, simulate  # noqa: E402
 
+pytestmark = pytest.mark.slow
+
 
 def test_models_agree_at_the_nodes(gait):
     out = check_agreement(gait)

@@ -54,6 +54,7 @@ def test_save_load_roundtrip(gait, tmp_path):
         GaitResult.load(tmp_path / "missing.npz")
 
 
+@pytest.mark.slow
 def test_warm_start(gait):
     g2 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST)
     assert g2.success and g2.iterations < gait.iterations
@@ -79,6 +80,7 @@ def test_failure_is_a_result():
     assert g.x.shape == (GaitNLP(Flat(), nodes=TINY).n,)
 
 
+@pytest.mark.slow
 def test_keyboard_interrupt_returns_iterate():
     def progress(it, *args):
         if it >= 3:
@@ -125,6 +127,7 @@ def test_ma57_clear_message():
         assert g.status_code in (0, -1)
 
 
+@pytest.mark.slow
 def test_stages_chain_and_sum():
     g = solve_gait(Flat(), seed=0, nodes=TINY, ipopt_options=dict(max_iter=3),
                    stages=[{"band_position": 1e-3, "band_velocity": 1e-2}])
@@ -172,6 +175,7 @@ def test_verify_catches_each_defect(gait, check):
     assert not rep[check].passed and not rep.ok
 
 
+@pytest.mark.slow
 def test_guess_from_a_gait_at_other_nodes(gait):
     """A (9, 9, 9, 3) gait as the guess of a (13, 13, 13, 5) problem: durations kept,
     q at the domain ends unchanged, q and v at the new nodes on the old Hermite cubics;

@@ -87,3 +87,16 @@ def test_on_step_is_the_periodic_map(gait):
     q, v, a, u = gait.on_step(1, gait.q[3], gait.v[3], gait.a[3], gait.u[3])
     R = gait.robot().relabel
     assert np.allclose(v, R.v(gait.v[3])) and np.allclose(u, R.u(gait.u[3]))
+
+
+def test_trends_hold_and_fail_on_their_own_figures():
+    from amber_opt.study import trends
+    rows = [dict(terrain=t, cot_min=c, durations=[0.3, 0.7, 0.1, d4]) for t, c, d4 in (
+        ("flat", 0.10, 1e-5), ("ramp:-0.1", 0.12, 1e-5), ("ramp:-0.2", 0.20, 0.05),
+        ("ramp:0.1", 0.11, 1e-5), ("ramp:0.2", 0.30, 0.05), ("stairs:0.08,0.5", 0.35, 1e-5))]
+    got = {t["trend"]: t["holds"] for t in trends(rows)}
+    assert got["COT grows with |alpha| on descent"] and got["COT grows with |alpha| on ascent"]
+    assert not got["ascent costs more than descent, |alpha| = 0.1"]            # 0.11 < 0.12
+    assert got["ascent costs more than descent, |alpha| = 0.2"] and got["stairs cost the most"]
+    assert got["D4 lengthens on the steepest ramps"]
+    assert trends([dict(terrain="flat", cot_min=0.1, durations=[1, 1, 1, 1])]) == []

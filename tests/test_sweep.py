@@ -10,6 +10,8 @@ from amber_opt import Flat, GaitResult, Ramp, sweep
 from amber_opt.result import read_meta
 from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
 
+pytestmark = pytest.mark.slow
+
 TINY = (5, 5, 5, 3)
 # at these nodes band_between_nodes=True converges far more often than the default;
 # with 230 iterations runs 0, 2, 3, 4 converge (212-221 iterations, measured), run 1

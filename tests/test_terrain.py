@@ -151,6 +151,7 @@ def test_stairs_bad_input(kw, field):
         Stairs(**kw)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 3), (Stairs(0.08), 5)], ids=repr)
 def test_solved_gait_verifies_on_terrain(terrain, seed):
     """Seeds measured to converge and verify at (9, 9, 9, 3); dynamics, no penetration of the sloped

@@ -28,11 +28,9 @@ class OutputController:
 
     Phase: the step index and the time in the step come from the hip's x
     relative to the step's start (so a slow or fast robot stays on the
-    reference's path instead of on its clock). ``speed_scaling`` also scales
-    the reference velocity by the actual over the reference hip speed
-    (clipped to [0.5, 2]); measured on the best flat gait of the Table II
-    runs, that feeds speed back (the robot sped up to 1.8 m/s and fell after
-    5 steps), so it is off by default (10 of 10 steps).
+    reference's path instead of on its clock). (Scaling the reference velocity
+    by the actual over the reference hip speed was measured and removed: it fed
+    speed back, the robot sped up to 1.8 m/s and fell after 5 steps.)
     Loaded points: those touching the ground in the simulation that are
     active in the reference's domain or the next (``pin_actual``; else the
     reference domain's active points), less any
@@ -54,7 +52,6 @@ class OutputController:
     w_pitch: float = 10.0
     w_ff: float = 0.1
     pin_actual: bool = False
-    speed_scaling: bool = False
 
     def __call__(self, t, q, v, ctx):
         import pinocchio as pin
@@ -68,12 +65,6 @@ class OutputController:
         st["step"] = step
         tau = ref.tau_of_progress(prog - step * ref.dx) if ref.dx > 0 else t - step * ref.T
         qr, vr, ar, ur, dom = ref.at(step, tau)
-        # speed along the path
-        kv = 1.0
-        if self.speed_scaling and abs(vr[0]) > 1e-3:
-            kv = float(np.clip(v[0] / vr[0], 0.5, 2.0))
-        vr = vr * kv
-        ar = ar * kv * kv
         m, d = r.model, ctx["pin_data"]
         pin.computeAllTerms(m, d, q, v)
         M = np.triu(d.M) + np.triu(d.M, 1).T  # Pinocchio fills the upper triangle

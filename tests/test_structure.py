@@ -9,15 +9,16 @@ from amber_opt import Flat, GaitNLP
 from amber_opt.hybrid import ContactSequence, Domain, Transition, forefoot_walking, heel_toe_walking
 from amber_opt.nlp.layout import Layout
 
-# Table I at the paper's nodes, per transcription (benchmarks/table1.py); a change
-# to these counts is a change of the NLP and must be deliberate
+# Table I at the paper's nodes, per transcription (benchmarks/table1.py, results/table1.txt); a
+# change to these counts is a change of the NLP and must be deliberate (0.4.0: 5 clearance samples
+# between nodes instead of 3, 512 inequality rows more)
 TABLE_I = {
-    "index1": dict(variables=4435, free_variables=3969, constraints=4163, equality=3005, inequality=1158,
-                   unbounded_rows=482, nonzeros_free=52693),
-    "endpoint": dict(variables=4435, free_variables=3825, constraints=3549, equality=2847, inequality=702,
-                     unbounded_rows=552, nonzeros_free=40769),
-    "literal": dict(variables=4435, free_variables=3739, constraints=3613, equality=2911, inequality=702,
-                    unbounded_rows=488, nonzeros_free=41075),
+    "index1": dict(variables=4435, free_variables=3969, constraints=4675, equality=3005, inequality=1670,
+                   unbounded_rows=482, nonzeros_free=65493),
+    "endpoint": dict(variables=4435, free_variables=3825, constraints=3837, equality=2847, inequality=990,
+                     unbounded_rows=776, nonzeros_free=47969),
+    "literal": dict(variables=4435, free_variables=3739, constraints=3901, equality=2911, inequality=990,
+                    unbounded_rows=712, nonzeros_free=48275),
 }
 
 

@@ -13,10 +13,9 @@ from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
 pytestmark = pytest.mark.slow
 
 TINY = (5, 5, 5, 3)
-# at these nodes band_between_nodes=True converges far more often than the default;
-# with 230 iterations runs 0, 2, 3, 4 converge (212-221 iterations, measured), run 1
-# stops at the limit (it needs 261); either way a deterministic record, about 3 s a run
-FAST = dict(nodes=TINY, ipopt_options={"max_iter": 230}, progress=False, band_between_nodes=True)
+# with 300 iterations runs 3 and 4 converge (198 and 217 iterations, measured), runs 0-2
+# stop at the limit (they need 317-379); either way a deterministic record, 3-5 s a run
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 300}, progress=False)
 
 
 def _key(rec):
@@ -214,7 +213,7 @@ def test_workers_exit_when_the_sweep_is_killed_hard(tmp_path):
 
 def test_store_without_trajectories_is_small_and_says_so(tmp_path):
     with ThreadPoolExecutor(2) as ex:
-        r = sweep(Flat(), n=2, seed=0, store=tmp_path / "s", executor=ex, keep_trajectories=False, **FAST)
+        r = sweep(Flat(), n=4, seed=0, store=tmp_path / "s", executor=ex, keep_trajectories=False, **FAST)
     assert r.converged and all(rec["verified"] in (True, False) for rec in r.converged)
     for p in (tmp_path / "s").glob("run_*.npz"):
         with np.load(p) as z:

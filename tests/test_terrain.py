@@ -152,14 +152,13 @@ def test_stairs_bad_input(kw, field):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 3), (Stairs(0.08), 5)], ids=repr)
+@pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 6), (Stairs(0.08), 2)], ids=repr)
 def test_solved_gait_verifies_on_terrain(terrain, seed):
     """Seeds measured to converge and verify at (9, 9, 9, 3); dynamics, no penetration of the sloped
     surface or the real steps (soles included), COT recomputed. At these coarse nodes (0.1 s between
-    nodes in D2) few gaits verify (measured with the current defaults, seeds 0-9: Ramp(0.2) seeds 3, 9
-    of 8 converged, Stairs(0.08) seed 5 of 8; the others fail by between-node drift of active points
-    or dips of 0.2-0.7 mm between the clearance samples; ``band_between_nodes=True`` verifies
-    6 of 7 on both)."""
+    nodes in D2) few gaits verify (measured with the current defaults, seeds 0-7: Ramp(0.2) seeds 4, 6
+    of 5 converged, Stairs(0.08) seed 2 of 5; the others fail by between-node drift of active points
+    or penetration between the clearance samples)."""
     from amber_opt import solve_gait, verify
     g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0))
     assert g.success, g.summary()

@@ -53,9 +53,13 @@ class Settings:
     midpoint_clearance : bool, default True
         Impose Eq. 16 (``Phi >= 0``) also between adjacent nodes, on the cubic
         Hermite of q with v, for points inactive at both nodes.
-    midpoint_samples : int, default 3
+    midpoint_samples : int, default 5
         Fractions ``k / (samples + 1)`` of each node interval where that
-        clearance is imposed.
+        clearance is imposed. With 3, 3 of the first 19 converged gaits of the
+        flat study failed ``verify``: the swing toe skimming the ground dipped
+        0.2-0.3 mm below it between the samples at 1/2 and 3/4; with 5 all 3
+        verify, and flat seeds 0-19 converge 19/20, all verified, at about 27 %
+        more time per iteration (benchmarks/README.md, speed table).
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
@@ -134,7 +138,7 @@ class Settings:
     anchor: str = "l_toe"
     power: str = "split"
     midpoint_clearance: bool = True
-    midpoint_samples: int = 3
+    midpoint_samples: int = 5
     band_position: float = 1e-4
     band_velocity: float = 1e-3
     band_between_nodes: bool = False

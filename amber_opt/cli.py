@@ -31,9 +31,10 @@ POS_FLOAT = _number(float, 0.0, "a number > 0")
 
 #: API field names in error messages -> the flag the user typed, per subcommand
 FLAG_OF = {
-    "solve": {"nodes": "--nodes", "total_mass": "--mass", "seed": "--seed", "initial_guess": "--init"},
+    "solve": {"nodes": "--nodes", "total_mass": "--mass", "seed": "--seed", "initial_guess": "--init",
+              "ipopt_options": "--ipopt"},
     "sweep": {"nodes": "--nodes", "n": "--n", "seed": "--seed", "store": "--store", "workers": "--workers",
-              "max_wall_time": "--max-wall-time"},
+              "max_wall_time": "--max-wall-time", "ipopt_options": "--ipopt"},
     "table2": {"nodes": "--nodes", "n": "--seeds", "store": "--store", "--terrain": "--terrains",
                "workers": "--workers"},
     "plot": {"gait": "path"},

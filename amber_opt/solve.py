@@ -116,6 +116,31 @@ class _Callbacks:
         return not (self.interrupted or self.exc is not None)
 
 
+class _stdout_to_devnull:
+    """Silence file descriptor 1 (IPOPT's C++ output) for a moment; Python's own
+    stdout is flushed first. A no-op where descriptors cannot be duplicated."""
+
+    def __enter__(self):
+        import os
+        import sys
+        try:
+            sys.stdout.flush()
+            self._saved = os.dup(1)
+            self._null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(self._null, 1)
+        except (OSError, ValueError, AttributeError):
+            self._saved = None
+        return self
+
+    def __exit__(self, *exc):
+        import os
+        if self._saved is not None:
+            os.dup2(self._saved, 1)
+            os.close(self._saved)
+            os.close(self._null)
+        return False
+
+
 def _check_guess(initial_guess, nlp):
     """x0 from ``initial_guess``: a GaitResult (at any node counts: resampled,
     :func:`amber_opt.nlp.guess.guess_from_gait`) or a vector of length ``nlp.n``."""
@@ -228,16 +253,19 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
             opts.pop("nlp_scaling_method")
     for k, v in opts.items():
         try:
-            prob.add_option(k, v)
+            with _stdout_to_devnull():   # IPOPT explains a rejected option on stdout; we say it once
+                prob.add_option(k, v)
         except TypeError:
             # IPOPT's real-valued options reject Python ints (e.g. tol=1): retry as float
             try:
                 if isinstance(v, int) and not isinstance(v, bool):
-                    prob.add_option(k, float(v))
+                    with _stdout_to_devnull():
+                        prob.add_option(k, float(v))
                 else:
                     raise TypeError
             except TypeError:
-                raise ValueError(f"ipopt_options: IPOPT rejected option {k}={v!r}") from None
+                raise ValueError(f"ipopt_options: IPOPT rejected option {k}={v!r} (unknown name or wrong type; "
+                                 "see IPOPT's options reference)") from None
     t0 = time.perf_counter()
     x, info = prob.solve(x0)
     elapsed = time.perf_counter() - t0

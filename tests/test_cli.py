@@ -130,6 +130,12 @@ def test_help_on_every_subcommand():
                 assert a.help, f"{name} {a.option_strings[0]} has no help"
 
 
+def test_a_bad_ipopt_option_is_one_line_and_ipopt_says_nothing():
+    r = run("solve", "--nodes", "5,5,5,3", "--ipopt", "foo_bar=1", "--quiet", "--out", "/tmp/amber_opt_unused.npz")
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("amber-opt: error: --ipopt:") and "foo_bar" in r.stderr
+
+
 def test_not_pickle_advice_for_foreign_files(tmp_path):
     (tmp_path / "x.npz").write_text("hello")
     r = run("check", str(tmp_path / "x.npz"))

@@ -134,9 +134,9 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
     per = float(np.abs(dq[1:]).max())
     checks.append(Check("periodicity (q)", per, periodic_tol, per <= periodic_tol, ""))
     # COT recomputed by Simpson's rule on |u v|
-    E = mechanical_energy(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes)
+    energy = mechanical_energy(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes)
     d = robot.com(q1)[0] - robot.com(q0)[0]
-    cot = E / (robot.weight * d)
+    cot = energy / (robot.weight * d)
     rel = abs(cot - gait.cot) / max(abs(gait.cot), 1e-12)
     checks.append(Check("COT recomputed (rel)", rel, cot_rtol, rel <= cot_rtol, f"(COT {cot:.4g})"))
     return Report(checks)

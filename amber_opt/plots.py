@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on a headless backend (Agg) unless a file backend is in use."""
     import matplotlib
     if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "cairo"):
         try:
@@ -75,7 +76,7 @@ def cot_histogram(results, out=None, bins: int = 25, cot_range=None, ncols: int 
     paper_best : dict of label -> float, optional
         The paper's best COT per panel, drawn as a dashed line.
     """
-    plt = _plt()
+    plt = pyplot()
     sweeps = _as_sweeps(results)
     k = len(sweeps)
     ncols = ncols or min(k, 4 if k > 4 else k)
@@ -142,7 +143,7 @@ def _title(gait):
 
 def joints(gait, out=None):
     """Joint angles, torso pitch and torques against time, domains shaded."""
-    plt = _plt()
+    plt = pyplot()
     from .export import column_names
     r = _robot(gait)
     qn, _, _, _ = column_names(r, gait)
@@ -169,7 +170,7 @@ def joints(gait, out=None):
 
 def phase(gait, out=None):
     """Phase portraits, q against v per actuated joint (the paper's Fig. 5)."""
-    plt = _plt()
+    plt = pyplot()
     from .export import column_names
     r = _robot(gait)
     qn, _, _, _ = column_names(r, gait)
@@ -191,7 +192,7 @@ def phase(gait, out=None):
 
 def forces(gait, out=None):
     """Contact forces (surface frame) and friction-cone margin mu F_n - |F_t|."""
-    plt = _plt()
+    plt = pyplot()
     r = _robot(gait)
     t_, n_ = gait.terrain.frame()
     Fn = gait.contact_forces @ n_
@@ -262,7 +263,7 @@ def _steps(gait, robot, steps):
 
 def tiles(gait, out=None, frames: int = 10, steps: int = 1):
     """Walking tiles: stick figures at evenly spaced instants on the terrain (Fig. 4)."""
-    plt = _plt()
+    plt = pyplot()
     r = _robot(gait)
     Qs = _steps(gait, r, steps)
     fig, ax = plt.subplots(figsize=(min(14, 4 + 4 * steps), 3.8))
@@ -300,7 +301,7 @@ def animate(gait, out, steps: int = 4, fps: int = 30):
 
 def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label=None):
     """A GIF of configurations ``Q`` (one per frame) on ``terrain``."""
-    plt = _plt()
+    plt = pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
     Q = np.asarray(Q, float)
     fig, ax = plt.subplots(figsize=(8, 3.6))
@@ -339,7 +340,7 @@ def animate_states(robot, Q, terrain, out, fps: int = 30, title: str = "", label
 
 def overview(gait, out=None, frames: int = 9):
     """One figure to look at first: walking tiles, joint angles, normal forces."""
-    plt = _plt()
+    plt = pyplot()
     from .export import column_names
     r = _robot(gait)
     qn, _, _, _ = column_names(r, gait)

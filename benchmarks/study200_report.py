@@ -166,7 +166,7 @@ def main(argv=None):
            "verify counts as a miss)", "", "## Distinct local optima", ""] + opt_lines
     (OUT / "report.md").write_text("\n".join(md) + "\n")
     plots.cot_histogram(sweeps, out=OUT / "fig6.png", paper_best={k: v[0] for k, v in PAPER.items()})
-    plt = plots._plt()
+    plt = plots.pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for name, (ks, P, lo, hi) in curves.items():
         ax.plot(ks, P, label=name)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mujoco_model import ModelMismatch, _mujoco, build_mujoco
+from .mujoco_model import ModelMismatch, build_mujoco, import_mujoco
 
 
 def check_agreement(gait, robot=None, mjmodel=None, rtol: float = 1e-6):
@@ -11,8 +11,8 @@ def check_agreement(gait, robot=None, mjmodel=None, rtol: float = 1e-6):
 
     Returns dict(max_abs, max_rel, per_node); raises ModelMismatch above rtol
     (relative to the largest generalized force at that node)."""
-    mujoco = _mujoco()
-    robot = robot if robot is not None else _robot_of(gait)
+    mujoco = import_mujoco()
+    robot = robot if robot is not None else gait.robot()
     M = mjmodel if mjmodel is not None else build_mujoco(robot, gait.terrain, gait.settings.get("mu", 0.6))
     d = mujoco.MjData(M)
     saved = M.opt.disableflags
@@ -47,6 +47,3 @@ def check_agreement(gait, robot=None, mjmodel=None, rtol: float = 1e-6):
                             f"mismatch between the models")
     return out
 
-
-def _robot_of(gait):
-    return gait.robot()

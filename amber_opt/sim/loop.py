@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import BASE_DOFS
-from .agreement import _robot_of, check_agreement
+from .agreement import check_agreement
 from .controllers import OutputController
-from .mujoco_model import SIM_DEFAULTS, _mujoco, _torque_limits, build_mujoco
+from .mujoco_model import SIM_DEFAULTS, build_mujoco, import_mujoco, torque_limits
 from .reference import Reference
 
 FALL_HIP_FRACTION = 0.521  # of the standing hip height: 0.45 m for AMBER 3 (0.864 m)
@@ -59,10 +59,10 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
     **settings
         Simulation settings (``SIM_DEFAULTS``: timestep, solref, solimp, radius, ...).
     """
-    mujoco = _mujoco()
+    mujoco = import_mujoco()
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps: expected an integer >= 1, got {steps!r}")
-    robot = robot if robot is not None else _robot_of(gait)
+    robot = robot if robot is not None else gait.robot()
     if gait.q.shape[1] != robot.nq or gait.u.shape[1] != robot.nu:
         raise ValueError(f"gait: its q has {gait.q.shape[1]} and u {gait.u.shape[1]} columns, the robot "
                          f"{robot.name!r} has nq={robot.nq}, nu={robot.nu}: a gait of another robot")
@@ -90,7 +90,7 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
     geoms = [mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_GEOM, n) for n in robot.contact_frames]
     gid = {g: i for i, g in enumerate(geoms)}
     torso = mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_BODY, "torso")
-    ulim = _torque_limits(robot, st)
+    ulim = torque_limits(robot, st)
     T_end = max_time if max_time is not None else (steps + 1.5) * ref.T * 2.0
     dt = M.opt.timestep
     push = dist.get("push")

@@ -9,7 +9,7 @@ SIM_DEFAULTS = dict(timestep=0.0005, solref=(0.004, 1.0), solimp=(0.95, 0.99, 0.
                     torque_limit=None, integrator="implicitfast")
 
 
-def _torque_limits(robot, st):
+def torque_limits(robot, st):
     """Per actuator |u| bound: the robot's, or the ``torque_limit`` setting."""
     tl = st.get("torque_limit")
     return np.asarray(robot.torque_limit, float) if tl is None else np.full(robot.nu, float(tl))
@@ -19,7 +19,7 @@ class ModelMismatch(RuntimeError):
     """MuJoCo's model does not reproduce the gait's dynamics."""
 
 
-def _mujoco():
+def import_mujoco():
     try:
         import mujoco
     except ImportError as e:  # pragma: no cover - optional
@@ -36,7 +36,7 @@ def build_mujoco(robot, terrain, mu: float = 0.6, span=(-2.0, 12.0), roughness=N
     (sigma, length, seed): flat ground as boxes ``length`` long with heights
     N(0, sigma). ``torso_mass_scale``: multiply the torso's mass and inertia.
     """
-    mujoco = _mujoco()
+    mujoco = import_mujoco()
     st = dict(SIM_DEFAULTS, **settings)
     m = robot.model
     spec = mujoco.MjSpec()
@@ -84,7 +84,7 @@ def build_mujoco(robot, terrain, mu: float = 0.6, span=(-2.0, 12.0), roughness=N
             p = m.jointPlacements[k].translation
             b.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, p[0], p[1], p[2]], size=[0.02, 0, 0],
                        contype=0, conaffinity=0, mass=0, rgba=[0.3, 0.5, 0.7, 1])
-    ulim = _torque_limits(robot, st)
+    ulim = torque_limits(robot, st)
     for i, vi in enumerate(robot.actuated):  # v index k is Pinocchio joint k + 1 (one-dof joints)
         name = robot.model.names[int(vi) + 1]
         a = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -103,7 +103,7 @@ def _inertial(body, I, scale):
 
 
 def _terrain_geoms(spec, world, terrain, mu, span, roughness, st):
-    mujoco = _mujoco()
+    mujoco = import_mujoco()
     from ..terrain import Flat, Ramp, Stairs
     common = dict(contype=0, conaffinity=1, friction=[mu, 0.005, 0.0001], condim=3,
                   solref=list(st["solref"]), solimp=list(st["solimp"]), rgba=[0.75, 0.7, 0.62, 1])

@@ -5,7 +5,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-SMALL = (9, 9, 9, 3)     # a converged, verified gait: seed 6 converges here in ~240 iterations (measured)
+SMALL = (9, 9, 9, 3)     # a converged, verified gait: seed 6 converges here in ~370 iterations (measured)
 
 
 @pytest.fixture(scope="session")

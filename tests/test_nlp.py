@@ -232,7 +232,7 @@ def test_summary(small):
 def test_band_between_nodes_bounds_only_pairs_active_at_both_nodes():
     """The setting adds an upper bound +band to the between-node rows of points active at both
     nodes of a pair, and changes nothing else."""
-    a = GaitNLP(Flat(), nodes=SMALL)
+    a = GaitNLP(Flat(), nodes=SMALL, stance_rows_between_nodes=True)
     b = GaitNLP(Flat(), nodes=SMALL, band_between_nodes=True)
     o0, o1 = a.row_offsets["midpoint_distance"]
     (cla, cua), (clb, cub) = a.bounds_all(), b.bounds_all()
@@ -243,3 +243,18 @@ def test_band_between_nodes_bounds_only_pairs_active_at_both_nodes():
     assert np.all(cub[o0:o1][both] == a.settings.band_position) and np.all(np.isinf(cua[o0:o1][both]))
     assert np.array_equal(cua[o0:o1][~both], cub[o0:o1][~both]) and np.array_equal(cla, clb)
     assert np.array_equal(np.delete(cua, np.arange(o0, o1)), np.delete(cub, np.arange(o0, o1)))
+
+
+def test_stance_rows_between_nodes_off_leaves_only_those_rows_unbounded():
+    """Default: between-node rows of a point active at both nodes have no bound (IPOPT never sees
+    them); every other row keeps its bounds."""
+    a = GaitNLP(Flat(), nodes=SMALL)
+    b = GaitNLP(Flat(), nodes=SMALL, stance_rows_between_nodes=True)
+    o0, o1 = a.row_offsets["midpoint_distance"]
+    mid = next(blk for blk in a.blocks if blk.name == "midpoint_distance")
+    A = a.schedule.active
+    both = (A[mid.pairs[:, 0]] & A[mid.pairs[:, 1]]).ravel()
+    (cla, cua), (clb, cub) = a.bounds_all(), b.bounds_all()
+    assert np.isinf(cla[o0:o1][both]).all() and (clb[o0:o1][both] == -b.settings.band_position).all()
+    assert np.array_equal(np.delete(cla, np.arange(o0, o1)[both]), np.delete(clb, np.arange(o0, o1)[both]))
+    assert np.array_equal(cua, cub) and b.m - a.m == int(both.sum())

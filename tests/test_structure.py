@@ -11,10 +11,11 @@ from amber_opt.nlp.layout import Layout
 
 # Table I at the paper's nodes, per transcription (benchmarks/table1.py, results/table1.txt); a
 # change to these counts is a change of the NLP and must be deliberate (0.4.0: 5 clearance samples
-# between nodes instead of 3, 512 inequality rows more)
+# between nodes instead of 3, 512 inequality rows more; 0.5.0, index1: no between-node rows for
+# points active at both nodes, 560 rows fewer)
 TABLE_I = {
-    "index1": dict(variables=4435, free_variables=3969, constraints=4675, equality=3005, inequality=1670,
-                   unbounded_rows=482, nonzeros_free=65493),
+    "index1": dict(variables=4435, free_variables=3969, constraints=4115, equality=3005, inequality=1110,
+                   unbounded_rows=1042, nonzeros_free=51493),
     "endpoint": dict(variables=4435, free_variables=3825, constraints=3837, equality=2847, inequality=990,
                      unbounded_rows=776, nonzeros_free=47969),
     "literal": dict(variables=4435, free_variables=3739, constraints=3901, equality=2911, inequality=990,

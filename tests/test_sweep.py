@@ -13,9 +13,9 @@ from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
 pytestmark = pytest.mark.slow
 
 TINY = (5, 5, 5, 3)
-# with 300 iterations runs 3 and 4 converge (198 and 217 iterations, measured), runs 0-2
-# stop at the limit (they need 317-379); either way a deterministic record, 3-5 s a run
-FAST = dict(nodes=TINY, ipopt_options={"max_iter": 300}, progress=False)
+# with 200 iterations runs 0 and 3 converge (151 and 154 iterations, measured), runs 1, 2, 4
+# stop at the limit (they need 227-325); either way a deterministic record, 2-3 s a run
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 200}, progress=False)
 
 
 def _key(rec):

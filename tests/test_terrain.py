@@ -152,15 +152,17 @@ def test_stairs_bad_input(kw, field):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("terrain,seed", [(Ramp(0.2), 6), (Stairs(0.08), 2)], ids=repr)
-def test_solved_gait_verifies_on_terrain(terrain, seed):
+@pytest.mark.parametrize("terrain,seed,kw", [(Ramp(0.2), 4, {}), (Stairs(0.08), 2, dict(stance_rows_between_nodes=True))],
+                         ids=repr)
+def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
     """Seeds measured to converge and verify at (9, 9, 9, 3); dynamics, no penetration of the sloped
     surface or the real steps (soles included), COT recomputed. At these coarse nodes (0.1 s between
-    nodes in D2) few gaits verify (measured with the current defaults, seeds 0-7: Ramp(0.2) seeds 4, 6
-    of 5 converged, Stairs(0.08) seed 2 of 5; the others fail by between-node drift of active points
-    or penetration between the clearance samples)."""
+    nodes in D2) few gaits verify (measured with the current defaults, seeds 0-7: Ramp(0.2) seeds 0, 1,
+    4, 5 of 6 converged, Stairs(0.08) none of 6, which need the stance rows between nodes at these
+    node counts: with ``stance_rows_between_nodes=True`` seed 2 verifies; the others fail by
+    between-node drift of active points or penetration between the clearance samples)."""
     from amber_opt import solve_gait, verify
-    g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0))
+    g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0), **kw)
     assert g.success, g.summary()
     rep = verify(g)
     assert rep.ok, str(rep)

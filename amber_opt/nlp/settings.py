@@ -74,6 +74,14 @@ class Settings:
         paper's nodes on flat ground, where no gait failed that check, it cost
         convergence (seeds 0-19: 17/20 converged, 15 verified, against 20/20,
         all verified), so it is off by default.
+    stance_rows_between_nodes : bool, default False
+        index1: keep the between-node rows (``>= -band_position``) of a point
+        active at both nodes of a pair. False (the default) leaves them
+        unbounded, so IPOPT does not see them: a stance point is held by its
+        acceleration rows and its bands at the nodes. Measured on flat seeds
+        0-19 (benchmarks/README.md, speed table): 560 rows and 14k nonzeros
+        fewer, 20/20 converged and verified, median 12.1 s, mean 13.0 s,
+        against 19/20, median 16.6 s, mean 21.5 s with the rows.
     sole_points : int, default 3
         On terrains that are not planar (stairs): points of each sole, evenly
         between heel and toe, kept above the surface at every node and, with
@@ -142,6 +150,7 @@ class Settings:
     band_position: float = 1e-4
     band_velocity: float = 1e-3
     band_between_nodes: bool = False
+    stance_rows_between_nodes: bool = False
     sole_points: int = 3
 
     @classmethod
@@ -183,7 +192,7 @@ class Settings:
             raise ValueError(f"midpoint_samples: expected an integer >= 1, got {self.midpoint_samples!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
-        for name in ("midpoint_clearance", "band_between_nodes"):
+        for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name}: expected True or False, got {getattr(self, name)!r}")
         if self.d_min >= self.travel_max:

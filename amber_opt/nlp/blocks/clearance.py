@@ -61,16 +61,19 @@ class MidpointDistance(Block):
         it is active at one, ``>= -band_position`` (index1) or free. With
         ``band_between_nodes`` (index1), where it is active at both nodes (it
         stays in contact) also ``<= band_position``: the drift band then holds
-        between nodes too, not only at them."""
+        between nodes too, not only at them. With ``stance_rows_between_nodes``
+        False (and no band), rows of a point active at both nodes get no bound."""
         act = sched.active_at_either(self.pairs)
+        A = sched.active
+        both = A[self.pairs[:, 0]] & A[self.pairs[:, 1]]
         hi = np.full(act.shape, INF)
         if sched.transcription == "index1":
             bp = settings.band_position
             lo = np.where(act, -bp, 0.0)
             if settings.band_between_nodes:
-                A = sched.active
-                both = A[self.pairs[:, 0]] & A[self.pairs[:, 1]]
                 hi[both] = bp
+            elif not settings.stance_rows_between_nodes:
+                lo[both] = -INF      # no bound: IPOPT never sees these rows
         else:
             lo = np.where(act, -INF, 0.0)
         return lo.ravel(), hi.ravel()

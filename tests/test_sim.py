@@ -51,3 +51,19 @@ def test_bad_input(gait):
         simulate(gait, steps=1, disturbance=dict(wind=3))
     with pytest.raises(ValueError, match="timestepp"):
         simulate(gait, steps=1, timestepp=0.001)
+
+
+def test_default_controller_returns_the_plan_on_the_reference(gait):
+    """OutputController (the default): at the reference state it gives the gait's own torques (the
+    gait satisfies its dynamics, so tracking asks nothing more); off the reference it changes them,
+    within the torque limit."""
+    from amber_opt.sim import OutputController, Reference
+    r = gait.robot()
+    for k in (2, 5, len(gait.t) // 2):
+        ctx = dict(ref=Reference(gait, r), robot=r, gait=gait, pin_data=r.model.createData())
+        u = OutputController()(gait.t[k], gait.q[k], gait.v[k], ctx)
+        assert np.abs(u - gait.u[k]).max() < 1e-3
+        q = gait.q[k].copy(); q[4] += 0.05                      # stance knee off by 0.05 rad
+        ctx = dict(ref=Reference(gait, r), robot=r, gait=gait, pin_data=r.model.createData())
+        u2 = OutputController()(gait.t[k], q, gait.v[k], ctx)
+        assert np.abs(u2 - gait.u[k]).max() > 0.1 and np.all(np.abs(u2) <= r.torque_limit + 1e-9)

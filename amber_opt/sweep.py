@@ -74,9 +74,13 @@ def _solve_run(params: dict, i: int):
     try:
         if os.environ.get("AMBER_OPT_TEST_RAISE_RUN") == str(i):
             raise RuntimeError("fault injected by the test suite")
+        robot = None
+        if params.get("robot"):
+            from .model import robot_from_spec
+            robot = robot_from_spec(params["robot"])
         g = solve_gait(terrain_from_repr(params["terrain"]), seed=run_seed(params["seed"], i),
                        nodes=tuple(params["nodes"]), ipopt_options=dict(params["ipopt_options"]),
-                       guess=params["guess"], **params["settings"])
+                       guess=params["guess"], robot=robot, **params["settings"])
         if g.success:  # every converged run is checked independently (verify), here in the worker
             from .verify import verify
             rep = verify(g)
@@ -186,15 +190,23 @@ def _run_path(store: Path, i: int) -> Path:
     return Path(store) / f"run_{i:06d}.npz"
 
 
-def _params(terrain, seed, nodes, guess, settings, ipopt_options) -> dict:
+def _params(terrain, seed, nodes, guess, settings, ipopt_options, robot=None) -> dict:
     from ._version import __version__
     from .nlp.problem import check_nodes
     from .nlp.settings import Settings
     Settings.from_kwargs(**settings)  # bad settings fail here, naming the field, before any worker starts
     check_nodes(nodes, 4)
-    return dict(terrain=repr(terrain), seed=int(seed), nodes=[int(k) for k in nodes], guess=str(guess),
-                settings=json.loads(json.dumps(settings)), ipopt_options=json.loads(json.dumps(ipopt_options)),
-                version=__version__)
+    out = dict(terrain=repr(terrain), seed=int(seed), nodes=[int(k) for k in nodes], guess=str(guess),
+               settings=json.loads(json.dumps(settings)), ipopt_options=json.loads(json.dumps(ipopt_options)),
+               version=__version__)
+    if robot is not None:  # the default robot (AMBER 3, 33.4 kg) is left out, so older stores still match
+        from .model import RobotModel
+        if not isinstance(robot, RobotModel):
+            raise TypeError(f"robot: expected a RobotModel, got {type(robot).__name__}")
+        if not robot.spec:
+            raise ValueError("robot: a RobotModel without a spec cannot be rebuilt in the workers")
+        out["robot"] = json.loads(json.dumps(robot.spec))
+    return out
 
 
 def _load_store(store: Path, params: dict) -> dict:
@@ -202,11 +214,11 @@ def _load_store(store: Path, params: dict) -> dict:
     man = store / "sweep.json"
     if man.exists():
         have = json.loads(man.read_text())
-        diff = [k for k in params if have.get(k) != params[k]]
+        diff = [k for k in list(params) + [k for k in have if k not in params] if have.get(k) != params.get(k)]
         if diff:
             k = diff[0]
             raise StoreMismatch(f"store: {str(store)!r} holds runs made with other parameters "
-                                f"({k}: stored {have.get(k)!r}, asked {params[k]!r}); use another store")
+                                f"({k}: stored {have.get(k)!r}, asked {params.get(k)!r}); use another store")
     elif any(store.glob("run_*.npz")):
         raise StoreMismatch(f"store: {str(store)!r} holds run files but no sweep.json; use another store")
     else:
@@ -254,7 +266,7 @@ def load_sweep(store) -> SweepResult:
 def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Executor | None = None,
           nodes=(21, 21, 21, 5), progress: bool = True, workers: int | None = None,
           max_wall_time: float = DEFAULT_WALL_TIME, guess: str = "rand", ipopt_options: dict | None = None,
-          keep_trajectories: bool = True, **solve_settings) -> SweepResult:
+          keep_trajectories: bool = True, robot=None, **solve_settings) -> SweepResult:
     """Solve ``terrain`` from ``n`` seeded random guesses; resumable, parallel.
 
     Parameters
@@ -278,6 +290,9 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
     guess : str, default "rand"
         Guess kind (see :meth:`GaitNLP.random_guess`).
     ipopt_options : dict, optional
+    robot : RobotModel, optional
+        Default AMBER 3 at the paper's mass; any model with a ``spec``
+        (``load_amber3(mass)``, ``RobotModel.from_urdf``), rebuilt in each worker.
     keep_trajectories : bool, default True
         Store the trajectories of converged runs. False keeps only each run's
         record and figures (a few kB a run instead of about 70 kB at paper
@@ -296,7 +311,7 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
         raise TypeError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}")
     opts = dict(ipopt_options or {})
     opts.setdefault("max_wall_time", float(max_wall_time))
-    params = _params(terrain, seed, nodes, guess, solve_settings, opts)
+    params = _params(terrain, seed, nodes, guess, solve_settings, opts, robot)
     store_p = None if store is None else Path(store)
     done = _load_store(store_p, params) if store_p is not None else {}
     todo = [i for i in range(n) if i not in done]

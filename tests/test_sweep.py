@@ -222,3 +222,17 @@ def test_store_without_trajectories_is_small_and_says_so(tmp_path):
     with pytest.raises(ValueError, match="no trajectories"):
         r.best()
     assert len(r.verified) <= len(r.converged)
+
+
+def test_a_sweep_of_another_robot_records_it(tmp_path):
+    """sweep(robot=load_amber3(30)): the workers rebuild that robot; the store records it and a sweep of
+    the default robot on that store is refused."""
+    from amber_opt.model import load_amber3
+    with ThreadPoolExecutor(1) as ex:
+        r = sweep(Flat(), n=1, seed=0, store=tmp_path / "s", executor=ex, robot=load_amber3(30.0), **FAST)
+    assert r.params["robot"] == {"loader": "amber3", "total_mass": 30.0}
+    g = GaitResult.load(tmp_path / "s" / "run_000000.npz") if r.records[0]["success"] else None
+    if g is not None:
+        assert g.total_mass == pytest.approx(30.0)
+    with pytest.raises(StoreMismatch):
+        sweep(Flat(), n=1, seed=0, store=tmp_path / "s", workers=1, **FAST)

@@ -62,7 +62,7 @@ def main(argv=None):
     from amber_opt.sweep import load_sweep
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--within", type=float, default=0.05)
-    p.add_argument("--kmax", type=int, default=50)
+    p.add_argument("--kmax", type=int, default=200)
     p.add_argument("--boot", type=int, default=2000)
     p.add_argument("--out", default=None, help="study directory (default benchmarks/results/study200)")
     a = p.parse_args(argv)
@@ -110,12 +110,13 @@ def main(argv=None):
             curves[name] = (ks, P, lo, hi)
             k90 = int(ks[np.argmax(P >= 0.9)]) if (P >= 0.9).any() else None
             rows[-1].update(share_within=share_hit, k90=k90)
-        groups = optima(ok)
-        opt_lines.append(f"* **{name}**: {len(groups)} groups among {len(ok)} converged gaits "
-                         f"(COT within 1 %, durations within 5 ms); the largest: "
-                         + "; ".join(f"{len(g)} x COT {min(x['cot'] for x in g):.4f} "
-                                     f"dur [{', '.join(f'{d:.3f}' for d in g[0]['durations'])}]"
-                                     for g in sorted(groups, key=len, reverse=True)[:4]))
+        for crt, dtol in ((0.01, 0.005), (0.05, 0.05)):
+            groups = optima(ok, crt, dtol)
+            opt_lines.append(f"* **{name}**, COT within {100 * crt:.0f} % and durations within {1000 * dtol:.0f} ms: "
+                             f"{len(groups)} groups among {len(ok)} converged gaits; the largest: "
+                             + "; ".join(f"{len(g)} x COT {min(x['cot'] for x in g):.4f}-{max(x['cot'] for x in g):.4f} "
+                                         f"dur [{', '.join(f'{d:.3f}' for d in g[0]['durations'])}]"
+                                         for g in sorted(groups, key=len, reverse=True)[:3]))
     if not sweeps:
         print("no study stores yet")
         return
@@ -153,14 +154,15 @@ def main(argv=None):
             md.append(f"* {name}: converged COT 10/50/90 % = {q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f} "
                       f"(spread 90/10 = {q[2] / q[0]:.2f}; a flatter histogram is a larger spread)")
     md += ["", f"## How many random guesses a user needs (within {100 * a.within:.0f} % of the best verified COT)", "",
-           "| terrain | share of runs within | P(k=1) | P(k=10) | P(k=50) | k for P >= 0.9 |", "|---|---|---|---|---|---|"]
+           "| terrain | share of runs within | P(k=1) | P(k=10) | P(k=50) | P(k=200) | k for P >= 0.9 |",
+           "|---|---|---|---|---|---|---|"]
     for row in rows:
         if row["terrain"] in curves:
             ks, P, lo, hi = curves[row["terrain"]]
             def at(k):
                 i = min(k, len(P)) - 1
                 return f"{P[i]:.2f} [{lo[i]:.2f}, {hi[i]:.2f}]"
-            md.append(f"| {row['terrain']} | {row['share_within']:.3f} | {at(1)} | {at(10)} | {at(50)} | "
+            md.append(f"| {row['terrain']} | {row['share_within']:.3f} | {at(1)} | {at(10)} | {at(50)} | {at(200)} | "
                       f"{row['k90'] if row['k90'] else '> ' + str(a.kmax)} |")
     md += ["", "(bootstrap over the runs, 90 % intervals in brackets; a run that did not converge or did not "
            "verify counts as a miss)", "", "## Distinct local optima", ""] + opt_lines

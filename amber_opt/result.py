@@ -145,16 +145,16 @@ class GaitResult:
         and rises. ``q`` (nq,) or (K, nq); v, a, u optional. Returns q, or the
         tuple (q, v, a, u) when any of them is given."""
         R = self.robot().relabel
-        q = np.array(q, float)
         odd = step % 2 == 1
-        if odd:
-            q = q[..., R.q_perm]
+
+        def swap(y, f):
+            return None if y is None else np.array(f(y) if odd else y, float)
+        q = swap(q, R.q)
         q[..., 0] += step * float(self.q[-1, 0] - self.q[0, 0])
         q[..., 1] += step * float(self.q[-1, 1] - self.q[0, 1])
         if v is None and a is None and u is None:
             return q
-        sw = (lambda y, f: None if y is None else (f(np.asarray(y, float)) if odd else np.array(y, float)))
-        return q, sw(v, lambda y: y[..., R.v_perm]), sw(a, lambda y: y[..., R.v_perm]), sw(u, lambda y: y[..., R.u_perm])
+        return q, swap(v, R.v), swap(a, R.v), swap(u, R.u)
 
     def summary(self) -> str:
         dt = ", ".join(f"{d:.4g}" for d in self.dt)

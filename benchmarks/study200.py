@@ -31,6 +31,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import header, single_thread_env  # noqa: E402
+from amber_opt.study import slug  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "results" / "study200"
@@ -45,11 +46,6 @@ def write_records(name, r):
             fh.write(json.dumps(dict(terrain=name, **rec)) + "\n")
     tmp.replace(path)
     return path
-
-
-def slug(name):
-    from amber_opt.study import slug as s
-    return s(name)
 
 
 def git_commit(message):

@@ -34,7 +34,7 @@ FLAG_OF = {
     "solve": {"nodes": "--nodes", "total_mass": "--mass", "seed": "--seed", "initial_guess": "--init",
               "ipopt_options": "--ipopt"},
     "sweep": {"nodes": "--nodes", "n": "--n", "seed": "--seed", "store": "--store", "workers": "--workers",
-              "total_mass": "--mass",
+              "total_mass": "--mass", "simulate": "--simulate",
               "max_wall_time": "--max-wall-time", "ipopt_options": "--ipopt"},
     "table2": {"nodes": "--nodes", "n": "--seeds", "store": "--store", "--terrain": "--terrains",
                "workers": "--workers"},
@@ -190,7 +190,7 @@ def _sweep(args) -> int:
         robot = load_amber3(total_mass=args.mass)
     r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
               workers=args.workers, max_wall_time=args.max_wall_time, progress=not args.quiet, robot=robot,
-              ipopt_options=parse_kv(args.ipopt, "--ipopt"), **parse_kv(args.set, "--set"))
+              simulate=args.simulate, ipopt_options=parse_kv(args.ipopt, "--ipopt"), **parse_kv(args.set, "--set"))
     print(r.summary())
     print(f"runs in {args.store} ({r.solved_now} solved now, {r.n - r.solved_now} already stored)")
     return 0
@@ -343,6 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
     w.add_argument("--max-wall-time", type=POS_FLOAT, default=300.0, help="per-run limit in s (default 300)")
     w.add_argument("--mass", type=POS_FLOAT, default=None, help="AMBER 3's total mass in kg (default 33.4, the paper's)")
+    w.add_argument("--simulate", type=NONNEG_INT, default=0, metavar="STEPS",
+                   help="walk every converged gait STEPS steps in MuJoCo and record whether it walked (default 0: no)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_sweep)
 

@@ -50,7 +50,8 @@ from .terrain import as_terrain, terrain_from_repr
 
 #: the fields of every per-run record (public: SweepResult.table() rows)
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
-                 "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error")
+                 "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
+                 "walks", "sim_steps", "sim_reason", "sim_saturation")
 
 DEFAULT_WALL_TIME = 300.0
 
@@ -85,6 +86,9 @@ def _solve_run(params: dict, i: int):
             from .verify import verify
             rep = verify(g)
             g.stats["verify"] = dict(ok=bool(rep.ok), failed=[c.name for c in rep.checks if not c.passed])
+            if params.get("simulate"):  # and walked in MuJoCo (the default controller, undisturbed)
+                from .sim.validate import walk_test
+                g.stats["walk"] = walk_test(g, steps=int(params["simulate"])).as_record()
         return i, g, None
     except Exception:  # recorded as a failed run, the sweep goes on
         return i, None, traceback.format_exc()
@@ -93,18 +97,25 @@ def _solve_run(params: dict, i: int):
 def _record(i: int, seed: int, g=None, error: str | None = None, status: str | None = None) -> dict:
     """One run's record (the fields of ``RECORD_FIELDS``). ``verified``: whether a
     converged run passed :func:`amber_opt.verify` (None if it did not converge),
-    ``verify_failed`` the names of the checks it failed."""
+    ``verify_failed`` the names of the checks it failed; ``walks``, ``sim_steps``,
+    ``sim_reason``, ``sim_saturation``: the closed-loop result of a sweep with
+    ``simulate=N`` (None otherwise, and for runs that did not converge)."""
+    walk = dict(walks=None, sim_steps=None, sim_reason=None, sim_saturation=None)
     if g is None:
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
-                    step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error)
+                    step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
+                    **walk)
     ver = g.stats.get("verify") if g.success else None
+    w = g.stats.get("walk") if g.success else None
+    if w is not None:
+        walk = {k: w[k] for k in walk}
     return dict(index=i, seed=seed, success=bool(g.success), status=g.status, cot=float(g.cot),
                 solve_time=float(g.solve_time), iterations=int(g.iterations), dt=[float(d) for d in g.dt],
                 durations=[] if g.durations is None else [float(d) for d in g.durations],
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
-                verify_failed=[] if ver is None else list(ver["failed"]), error=g.error)
+                verify_failed=[] if ver is None else list(ver["failed"]), error=g.error, **walk)
 
 
 @dataclass
@@ -133,6 +144,11 @@ class SweepResult:
         return [r for r in self.converged if r.get("verified")]
 
     @property
+    def walking(self) -> list:
+        """Converged runs that walked in the sweep's simulation (``simulate=N``)."""
+        return [r for r in self.converged if r.get("walks")]
+
+    @property
     def cots(self) -> np.ndarray:
         """COT of every converged run."""
         return np.array([r["cot"] for r in self.converged])
@@ -144,11 +160,18 @@ class SweepResult:
             out[r["status"]] = out.get(r["status"], 0) + 1
         return out
 
-    def best(self, verified: bool = False):
+    def best(self, verified: bool = False, walking: bool = False):
         """The converged run with the lowest COT, as a GaitResult (None if none
-        converged); ``verified=True``: among the runs that passed ``verify``.
+        qualifies); ``verified=True``: among the runs that passed ``verify``;
+        ``walking=True``: among those that walked in the sweep's simulation
+        (a sweep made with ``simulate=N``; without it an error says so).
         A store written with ``keep_trajectories=False`` holds none: an error says so."""
         ok = self.verified if verified else self.converged
+        if walking:
+            if not self.params.get("simulate"):
+                raise ValueError("walking: this sweep simulated no run (solve it with simulate=N, "
+                                 "or amber-opt sweep --simulate N)")
+            ok = [r for r in ok if r.get("walks")]
         if not ok:
             return None
         r = min(ok, key=lambda r: r["cot"])
@@ -180,6 +203,15 @@ class SweepResult:
                          f"dt [{', '.join(f'{d:.3g}' for d in b['dt'])}]")
             ts = np.array([r["solve_time"] for r in ok])
             lines.append(f"solve time of converged runs: median {np.median(ts):.1f} s, max {ts.max():.1f} s")
+            ver = sum(1 for r in ok if r.get("verified"))
+            walk = ""
+            if self.params.get("simulate"):
+                w = self.walking
+                walk = f"; walked {self.params['simulate']} steps in MuJoCo: {len(w)}/{len(ok)}"
+                if w:
+                    b = min(w, key=lambda r: r["cot"])
+                    walk += f" (best walking COT {b['cot']:.4f}, run {b['index']})"
+            lines.append(f"verified: {ver}/{len(ok)}{walk}")
         return "\n".join(lines)
 
     def __repr__(self):
@@ -266,7 +298,7 @@ def load_sweep(store) -> SweepResult:
 def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Executor | None = None,
           nodes=(21, 21, 21, 5), progress: bool = True, workers: int | None = None,
           max_wall_time: float = DEFAULT_WALL_TIME, guess: str = "rand", ipopt_options: dict | None = None,
-          keep_trajectories: bool = True, robot=None, **solve_settings) -> SweepResult:
+          keep_trajectories: bool = True, robot=None, simulate: int = 0, **solve_settings) -> SweepResult:
     """Solve ``terrain`` from ``n`` seeded random guesses; resumable, parallel.
 
     Parameters
@@ -297,6 +329,12 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
         Store the trajectories of converged runs. False keeps only each run's
         record and figures (a few kB a run instead of about 70 kB at paper
         nodes: a study's store small enough to keep under version control).
+    simulate : int, default 0
+        Also walk every converged gait ``simulate`` steps in MuJoCo (the
+        default controller, undisturbed; :func:`amber_opt.sim.validate.walk_test`),
+        in its worker; the record says whether it walked (``walks``), how far
+        (``sim_steps``), why it stopped (``sim_reason``) and the largest share
+        of time a joint spent at its torque limit. Needs ``mujoco``.
     **solve_settings
         NLP settings (:class:`amber_opt.nlp.Settings`), the same for every run.
     """
@@ -309,9 +347,16 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
         raise ValueError(f"max_wall_time: expected seconds > 0, got {max_wall_time!r}")
     if executor is not None and not isinstance(executor, Executor):
         raise TypeError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}")
+    if isinstance(simulate, bool) or not isinstance(simulate, (int, np.integer)) or simulate < 0:
+        raise ValueError(f"simulate: expected a number of steps >= 0, got {simulate!r}")
+    if simulate:
+        from .sim.mujoco_model import import_mujoco
+        import_mujoco()  # a missing mujoco fails here, before any run
     opts = dict(ipopt_options or {})
     opts.setdefault("max_wall_time", float(max_wall_time))
     params = _params(terrain, seed, nodes, guess, solve_settings, opts, robot)
+    if simulate:  # left out at 0, so stores made before the option still match
+        params["simulate"] = int(simulate)
     store_p = None if store is None else Path(store)
     done = _load_store(store_p, params) if store_p is not None else {}
     todo = [i for i in range(n) if i not in done]

@@ -258,3 +258,28 @@ def test_stance_rows_between_nodes_off_leaves_only_those_rows_unbounded():
     assert np.isinf(cla[o0:o1][both]).all() and (clb[o0:o1][both] == -b.settings.band_position).all()
     assert np.array_equal(np.delete(cla, np.arange(o0, o1)[both]), np.delete(clb, np.arange(o0, o1)[both]))
     assert np.array_equal(cua, cub) and b.m - a.m == int(both.sum())
+
+
+def test_walking_margins_are_bounds_only():
+    """torque_headroom shrinks the torque (and power-slack) bounds by its share; touchdown_speed
+    bounds gamma_n of a striking point at its guard node from below; neither adds a row or moves
+    any other bound."""
+    base = GaitNLP(Flat(), nodes=SMALL)
+    m = GaitNLP(Flat(), nodes=SMALL, torque_headroom=0.2, touchdown_speed=0.3)
+    L = base.layout
+    u = L.idx(L.sl_u)
+    assert np.allclose(m.ub[u], 0.8 * base.ub[u]) and np.allclose(m.lb[u], 0.8 * base.lb[u])
+    assert np.allclose(m.umax, 0.8 * base.umax) and np.allclose(base.umax, 71.5)
+    s = L.idx(L.sl_s)
+    assert np.allclose(m.ub[s], 0.8 * base.ub[s])
+    gam = L.idx(L.sl_gam).reshape(L.N, L.nc, 2)
+    guard = base.modes == GUARD
+    assert guard.sum() == 2    # the heel strike and the toe strike
+    assert np.all(m.lb[gam[guard][:, 1]] == -0.3) and np.all(m.ub[gam[guard][:, 1]] == 0.0)
+    assert np.all(base.lb[gam[guard][:, 1]] == -base.settings.gamma_max)
+    other = np.ones(L.n, bool); other[u] = other[s] = False; other[gam[guard][:, 1]] = False
+    assert np.array_equal(m.lb[other], base.lb[other]) and np.array_equal(m.ub[other], base.ub[other])
+    assert m.m == base.m and np.array_equal(m.cl, base.cl) and np.array_equal(m.cu, base.cu)
+    for bad in (dict(torque_headroom=1.0), dict(torque_headroom=-0.1), dict(touchdown_speed=0.0)):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            GaitNLP(Flat(), nodes=SMALL, **bad)

@@ -67,3 +67,27 @@ def test_default_controller_returns_the_plan_on_the_reference(gait):
         ctx = dict(ref=Reference(gait, r), robot=r, gait=gait, pin_data=r.model.createData())
         u2 = OutputController()(gait.t[k], q, gait.v[k], ctx)
         assert np.abs(u2 - gait.u[k]).max() > 0.1 and np.all(np.abs(u2) <= r.torque_limit + 1e-9)
+
+
+def test_saturation_is_a_share_per_joint(gait):
+    """Time at the torque limit: a share in [0, 1] per joint; a limit far below the plan's torques
+    saturates (almost) always, one far above never."""
+    low = simulate(gait, steps=1, check=False, torque_limit=1.0)
+    high = simulate(gait, steps=1, check=False, torque_limit=1e4)
+    assert set(low.saturation) == set(low.tracking_error)
+    assert all(0.0 <= v <= 1.0 for v in low.saturation.values())
+    assert max(low.saturation.values()) > 0.5
+    assert max(high.saturation.values()) == 0.0
+    assert "torque limit" in high.summary()
+
+
+def test_walk_test_report(gait):
+    from amber_opt.sim.validate import walk_test
+    rep = walk_test(gait, steps=1, robust=True, robust_steps=1)
+    assert rep.of == 1 and rep.steps <= 1 and rep.walks == (rep.steps >= 1 and not rep.reason)
+    assert set(rep.trials) == {"push+5", "push-5", "mass+10%", "mass-10%"}
+    rec = rep.as_record()
+    assert rec["walks"] == rep.walks and rec["robust"] == rep.robust and 0.0 <= rec["sim_saturation"] <= 1.0
+    limp = dataclasses.replace(gait, u=np.zeros_like(gait.u))
+    bad = walk_test(limp, steps=3, controller=PDController(kp=0.0, kd=0.0))
+    assert not bad.walks and bad.reason and bad.robust is None

@@ -236,3 +236,30 @@ def test_a_sweep_of_another_robot_records_it(tmp_path):
         assert g.total_mass == pytest.approx(30.0)
     with pytest.raises(StoreMismatch):
         sweep(Flat(), n=1, seed=0, store=tmp_path / "s", workers=1, **FAST)
+
+
+def test_sweep_simulate_records_walking(tmp_path):
+    """simulate=N: every converged run is walked in MuJoCo in its worker and its record says how
+    far; runs that did not converge are not simulated; best(walking=True) picks among walkers;
+    a sweep without simulate refuses best(walking=True)."""
+    pytest.importorskip("mujoco")
+    r = sweep(Flat(), n=4, seed=0, store=tmp_path / "w", workers=2, simulate=2, **FAST)
+    assert r.params["simulate"] == 2
+    for rec in r.records:
+        if rec["success"]:
+            assert isinstance(rec["walks"], bool) and 0 <= rec["sim_steps"] <= 2
+            assert rec["walks"] == (rec["sim_steps"] >= 2 and rec["sim_reason"] == "")
+            assert 0.0 <= rec["sim_saturation"] <= 1.0
+        else:
+            assert rec["walks"] is None and rec["sim_steps"] is None
+    w = r.best(walking=True)
+    if r.walking:
+        assert w is not None and w.cot == pytest.approx(min(x["cot"] for x in r.walking))
+    else:
+        assert w is None
+    assert "walked 2 steps in MuJoCo" in r.summary()
+    plain = sweep(Flat(), n=1, seed=0, store=None, workers=1, **FAST)
+    with pytest.raises(ValueError, match="walking"):
+        plain.best(walking=True)
+    with pytest.raises(ValueError, match="simulate"):
+        sweep(Flat(), n=1, store=None, simulate=-1, **FAST)

@@ -99,6 +99,14 @@ class Settings:
         |a| bound on every coordinate (m/s^2, rad/s^2).
     torque_max : float or None, default None
         |u| bound (N m); None takes the model's (71.5 N m).
+    torque_headroom : float, default 0.0
+        Share of the torque bound left to feedback: the plan's |u| stays within
+        ``(1 - torque_headroom) * torque_max`` (the robot's bound is unchanged in
+        simulation). A margin for walking the gait, not in the paper.
+    touchdown_speed : float or None, default None
+        Bound on the normal speed of a striking point just before its impact
+        (m/s): gamma_n >= -touchdown_speed at its guard node. None: only the
+        paper's gamma_n <= 0 (and ``gamma_max``). A margin for walking the gait.
     force_max : float, default 3.0
         Normal contact force bound, in body weights.
     impulse_max : float, default 50.0
@@ -138,6 +146,8 @@ class Settings:
     joint_speed: float | None = None
     accel_max: float = 200.0
     torque_max: float | None = None
+    torque_headroom: float = 0.0
+    touchdown_speed: float | None = None
     force_max: float = 3.0
     impulse_max: float = 50.0
     gamma_max: float = 10.0
@@ -195,6 +205,12 @@ class Settings:
         for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name}: expected True or False, got {getattr(self, name)!r}")
+        h = self.torque_headroom
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h < 1.0:
+            raise ValueError(f"torque_headroom: expected a share in [0, 1), got {h!r}")
+        v = self.touchdown_speed
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0):
+            raise ValueError(f"touchdown_speed: expected a speed > 0 (m/s) or None, got {v!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

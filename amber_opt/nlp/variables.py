@@ -56,6 +56,7 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     lb[idx(L.sl_a)], ub[idx(L.sl_a)] = -s.accel_max, s.accel_max
     # --- torques and power slacks (Eqs. 9-11: s <= |u| |v| at the bounds)
     umax = r.torque_limit if s.torque_max is None else np.full(r.nu, s.torque_max)
+    umax = (1.0 - s.torque_headroom) * np.asarray(umax, float)  # the share left to feedback
     lb[idx(L.sl_u)], ub[idx(L.sl_u)] = -umax, umax
     lb[idx(L.sl_s)], ub[idx(L.sl_s)] = 0.0, np.repeat(umax * vmax[r.actuated], L.power_slacks)
     # --- contact forces (Eqs. 13-15): >= 0 active, = 0 inactive and at a guard
@@ -74,7 +75,10 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     if s.transcription == "index1":  # drift band where an active velocity row is not imposed
         band = act[..., None] & ~sched.imposed[..., 1:]
         lb[gam[band]], ub[gam[band]] = -s.band_velocity, s.band_velocity
-    ub[gam[sched.modes == GUARD][:, 1]] = 0.0
+    guard_n = gam[sched.modes == GUARD][:, 1]
+    ub[guard_n] = 0.0
+    if s.touchdown_speed is not None:  # a margin: the striking point's normal speed
+        lb[guard_n] = -min(s.touchdown_speed, s.gamma_max)
     if s.unbounded_velocity == "drop":  # the row is left out, gamma fixed at 0
         free = free_velocity_rows(sched)
         lb[gam[free]] = ub[gam[free]] = 0.0

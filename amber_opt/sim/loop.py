@@ -31,12 +31,15 @@ class SimulationResult:
     real_time_factor: float
     agreement: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
+    #: per joint, the share of control steps whose torque was at the limit (saturated)
+    saturation: dict = field(default_factory=dict)
 
     def summary(self) -> str:
         rms = ", ".join(f"{k} {v:.3f}" for k, v in self.tracking_error.items())
+        sat = ", ".join(f"{k} {100 * v:.0f} %" for k, v in self.saturation.items())
         return (f"steps completed {self.steps_completed}{'  FELL: ' + self.reason if self.fell else ''}\n"
                 f"simulated {self.t[-1]:.2f} s at {self.real_time_factor:.1f}x real time; COT in simulation "
-                f"{self.cot:.3f}\njoint tracking RMS (rad): {rms}\n"
+                f"{self.cot:.3f}\njoint tracking RMS (rad): {rms}\ntime at the torque limit: {sat}\n"
                 f"model agreement: max relative error {self.agreement.get('max_rel', float('nan')):.1e}")
 
 
@@ -110,11 +113,14 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
     nstep = 0
     err_sq = np.zeros(robot.nu)
     n_err = 0
+    n_sat = np.zeros(robot.nu)
     while d.time < T_end:
         t = float(d.time)
         q, v = d.qpos.copy(), d.qvel.copy()
         ctx["contact"] = in_contact_raw
-        u = np.clip(np.asarray(controller(t, q, v, ctx), float), -ulim, ulim)
+        u_raw = np.asarray(controller(t, q, v, ctx), float)
+        n_sat += np.abs(u_raw) >= ulim
+        u = np.clip(u_raw, -ulim, ulim)
         d.ctrl[:] = u
         d.xfrc_applied[torso, :] = 0.0
         if push is not None and push[0] <= t < push[0] + 0.05:
@@ -171,7 +177,8 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
                             q=np.array(qs), v=np.array(vs), u=np.array(us), events=events, cot=cot,
                             tracking_error=dict(zip(names, rms.tolist())),
                             real_time_factor=float(d.time) / max(wall, 1e-9), agreement=agreement,
-                            settings=dict(st, mu=mu, disturbance=dist, controller=repr(controller)))
+                            settings=dict(st, mu=mu, disturbance=dist, controller=repr(controller)),
+                            saturation=dict(zip(names, (n_sat / max(nstep, 1)).tolist())))
 
 
 def _fallen(robot, data, q, terrain):

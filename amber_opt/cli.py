@@ -150,7 +150,7 @@ def _solve(args) -> int:
         robot = load_amber3(total_mass=args.mass)
     gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
                       progress=None if args.quiet else progress, initial_guess=init, robot=robot,
-                      **parse_kv(args.set, "--set"))
+                      preset=args.preset, **parse_kv(args.set, "--set"))
     if not args.quiet:
         sys.stderr.write("\n")
     path = gait.save(out)
@@ -190,7 +190,8 @@ def _sweep(args) -> int:
         robot = load_amber3(total_mass=args.mass)
     r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
               workers=args.workers, max_wall_time=args.max_wall_time, progress=not args.quiet, robot=robot,
-              simulate=args.simulate, ipopt_options=parse_kv(args.ipopt, "--ipopt"), **parse_kv(args.set, "--set"))
+              simulate=args.simulate, preset=args.preset, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
+              **parse_kv(args.set, "--set"))
     print(r.summary())
     print(f"runs in {args.store} ({r.solved_now} solved now, {r.n - r.solved_now} already stored)")
     return 0
@@ -203,8 +204,9 @@ def _table2(args) -> int:
     for t in terrains:
         parse_terrain(t)
     plot = _out_path(args.plot, "--plot", PLOT_SUFFIXES) if args.plot else None
-    res = table2(seeds=args.seeds, store=args.store, terrains=terrains, nodes=nodes, workers=args.workers,
-                 executor=_executor(args), progress=not args.quiet, **parse_kv(args.set, "--set"))
+    store = args.store or ("runs/table2" if args.preset is None else f"runs/table2_{args.preset}")
+    res = table2(seeds=args.seeds, store=store, terrains=terrains, nodes=nodes, workers=args.workers,
+                 executor=_executor(args), progress=not args.quiet, preset=args.preset, **parse_kv(args.set, "--set"))
     print(format_table2(res))
     if plot is not None:
         from .plots import cot_histogram
@@ -297,6 +299,13 @@ def _common(p, nodes_default="21,21,21,5"):
     p.add_argument("--nodes", default=nodes_default, help="odd node counts per domain (default %(default)s)")
     p.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE", help="IPOPT options")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="NLP settings (see amber_opt.nlp.Settings)")
+    _preset_option(p)
+
+
+def _preset_option(p):
+    p.add_argument("--preset", default=None, choices=["paper"],
+                   help="named settings for the terrain (paper: Table II's domain durations and the fitted d_min; "
+                        "see amber_opt.presets); --set wins over it (default: none)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -351,15 +360,18 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("table2", help="the paper's Table II beside ours", formatter_class=RD,
                        description="Solve (or resume) the paper's seven terrains and print Table II beside ours.\n"
                                    "examples:\n  amber-opt table2 --seeds 10 --store runs/table2 --plot fig6.png\n"
-                                   "  amber-opt table2 --seeds 200 --store runs/table2   # the paper's study")
+                                   "  amber-opt table2 --seeds 200 --store runs/table2   # the paper's study\n"
+                                   "  amber-opt table2 --preset paper --seeds 4   # under the paper's timing")
     t.add_argument("--seeds", type=POS_INT, default=10, help="runs per terrain (default 10; the paper: 200)")
-    t.add_argument("--store", default="runs/table2", help="directory of the sweeps (default %(default)s)")
+    t.add_argument("--store", default=None,
+                   help="directory of the sweeps (default runs/table2, with --preset P runs/table2_P)")
     t.add_argument("--terrains", nargs="*", default=None, help="a subset, e.g. flat ramp:-0.1 stairs:0.08,0.5")
     t.add_argument("--nodes", default="21,21,21,5", help="odd node counts per domain (default %(default)s)")
     t.add_argument("--workers", type=POS_INT, default=None, help="local processes (default: one per core)")
     t.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
     t.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                    help="NLP settings for every terrain (see amber_opt.nlp.Settings)")
+    _preset_option(t)
     t.add_argument("--plot", default=None, metavar="FILE", help="also draw the Fig. 6 histograms")
     t.add_argument("--quiet", action="store_true", help="no progress bars")
     t.set_defaults(func=_table2)

@@ -158,7 +158,7 @@ def _check_guess(initial_guess, nlp):
 def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess=None,
                ipopt_options: dict | None = None, robot: RobotModel | None = None,
                guess: str = "rand", scaling: bool = True, progress=None, stages=None,
-               soften: bool = True, **settings) -> GaitResult:
+               soften: bool = True, preset: str | None = None, **settings) -> GaitResult:
     """Solve one periodic walking step on ``terrain`` from a seeded random guess.
 
     Parameters
@@ -192,6 +192,10 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         On a terrain with a planar stand-in (``terrain.softened()``: stairs'
         mean slope) and no ``initial_guess``, solve the stand-in first and
         warm-start the terrain from it (a first stage; see ``stages``).
+    preset : {"paper"} or None
+        A named set of settings for the terrain (:mod:`amber_opt.presets`:
+        ``"paper"``, Table II's domain durations and a d_min fitted to its flat
+        COT); explicit ``settings`` win over it.
     **settings
         NLP settings (:class:`amber_opt.nlp.Settings`).
 
@@ -201,6 +205,13 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         Never raises for a solver failure: ``success`` is False and ``status``
         holds IPOPT's status.
     """
+    if preset is not None:
+        from .presets import apply_preset
+        g = solve_gait(terrain, seed=seed, nodes=nodes, initial_guess=initial_guess, ipopt_options=ipopt_options,
+                       robot=robot, guess=guess, scaling=scaling, progress=progress, stages=stages, soften=soften,
+                       **apply_preset(preset, Flat() if terrain is None else as_terrain(terrain), settings))
+        g.stats["preset"] = preset
+        return g
     soft = getattr(terrain, "softened", lambda: None)() if soften and initial_guess is None else None
     if soft is not None:
         stages = [{"terrain": soft}] + list(stages or [])

@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-# Table II of the paper: COT, step time (s), dt per domain (s) where given
+# Table II of the paper: COT, step time (s), dt per domain (s)
 PAPER = {
     "flat": (0.096, 1.35, [0.030, 0.030, 0.014, 1e-5]),
-    "ramp:-0.1": (0.121, 1.48, None),
-    "ramp:-0.2": (0.214, 1.59, None),
-    "ramp:0.1": (0.170, 1.39, None),
-    "ramp:0.2": (0.266, 1.58, None),
+    "ramp:-0.1": (0.121, 1.48, [0.030, 0.030, 0.021, 1e-5]),
+    "ramp:-0.2": (0.214, 1.59, [0.030, 0.030, 0.023, 0.023]),
+    "ramp:0.1": (0.170, 1.39, [0.030, 0.030, 0.016, 1e-5]),
+    "ramp:0.2": (0.266, 1.58, [0.030, 0.030, 0.022, 0.028]),
     "stairs:-0.1,0.5": (0.356, 1.20, [0.030, 0.030, 0.006, 1e-5]),
     "stairs:0.08,0.5": (0.357, 1.16, [0.030, 0.030, 0.004, 1e-5]),
 }
@@ -29,12 +29,14 @@ def slug(name: str) -> str:
 
 
 def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 21, 5), workers=None,
-           executor=None, progress: bool = True, verify_runs: bool = True, log=print, **settings) -> dict:
+           executor=None, progress: bool = True, verify_runs: bool = True, log=print, preset: str | None = None,
+           **settings) -> dict:
     """Solve (or resume) each terrain from ``seeds`` guesses; rows and trends.
 
     Each terrain's sweep is stored in ``store/<terrain>`` (base seed 0). The
     best row is the lowest-COT *verified* gait (every converged run is verified
     in its sweep) when ``verify_runs``, else the lowest-COT converged one.
+    ``preset``: a named set of settings per terrain (:mod:`amber_opt.presets`).
     """
     from .sweep import sweep
     from .terrain import parse_terrain
@@ -44,7 +46,7 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
         terrain = parse_terrain(name)
         t0 = time.time()
         r = sweep(terrain, n=seeds, seed=0, store=Path(store) / slug(name), nodes=nodes, workers=workers,
-                  executor=executor, progress=progress, **settings)
+                  executor=executor, progress=progress, preset=preset, **settings)
         sweeps[name] = r
         ok = r.converged
         ver = len(r.verified) if verify_runs else None
@@ -67,7 +69,8 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
         rows.append(row)
         if log:
             log(f"{name}: {len(ok)}/{r.n} converged, {ver} verified, {row['wall']:.0f} s")
-    return dict(seeds=seeds, nodes=list(nodes), settings=settings, rows=rows, trends=trends(rows), sweeps=sweeps)
+    return dict(seeds=seeds, nodes=list(nodes), settings=settings, preset=preset, rows=rows, trends=trends(rows),
+                sweeps=sweeps)
 
 
 def trends(rows) -> list:

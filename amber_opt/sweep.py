@@ -298,7 +298,8 @@ def load_sweep(store) -> SweepResult:
 def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Executor | None = None,
           nodes=(21, 21, 21, 5), progress: bool = True, workers: int | None = None,
           max_wall_time: float = DEFAULT_WALL_TIME, guess: str = "rand", ipopt_options: dict | None = None,
-          keep_trajectories: bool = True, robot=None, simulate: int = 0, **solve_settings) -> SweepResult:
+          keep_trajectories: bool = True, robot=None, simulate: int = 0, preset: str | None = None,
+          **solve_settings) -> SweepResult:
     """Solve ``terrain`` from ``n`` seeded random guesses; resumable, parallel.
 
     Parameters
@@ -335,10 +336,17 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
         in its worker; the record says whether it walked (``walks``), how far
         (``sim_steps``), why it stopped (``sim_reason``) and the largest share
         of time a joint spent at its torque limit. Needs ``mujoco``.
+    preset : {"paper"} or None
+        A named set of settings for the terrain (:mod:`amber_opt.presets`),
+        resolved here; explicit settings win. The store records the resolved
+        settings and the preset's name.
     **solve_settings
         NLP settings (:class:`amber_opt.nlp.Settings`), the same for every run.
     """
     terrain = as_terrain(terrain)
+    if preset is not None:
+        from .presets import apply_preset
+        solve_settings = apply_preset(preset, terrain, solve_settings)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n: expected a positive number of runs, got {n!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -357,6 +365,8 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
     params = _params(terrain, seed, nodes, guess, solve_settings, opts, robot)
     if simulate:  # left out at 0, so stores made before the option still match
         params["simulate"] = int(simulate)
+    if preset is not None:
+        params["preset"] = preset
     store_p = None if store is None else Path(store)
     done = _load_store(store_p, params) if store_p is not None else {}
     todo = [i for i in range(n) if i not in done]

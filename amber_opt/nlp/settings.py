@@ -35,6 +35,13 @@ class Settings:
         "toe roll" (D1, D3, D4 collapse to 1e-5 s).
     dt_bounds : (float, float), default (1e-5, 0.5)
         The paper's bounds on every time step dt_n (s).
+    fixed_durations : tuple of (float or None) or None, default None
+        Fix the duration of domain n (s): ``dt_n = D_n / intervals_n``; a None
+        entry leaves that domain free. Overrides ``min_duration`` and
+        ``dt_bounds`` for the domains it names (``preset="paper"`` uses it).
+    max_durations : tuple of (float or None) or None, default None
+        Cap the duration of domain n (s): ``dt_n <= D_n / intervals_n`` (the
+        "cap" variant of the paper preset).
     transcription : str, default "index1"
         Which contact rows are imposed (see :mod:`amber_opt.nlp.schedule`):
         ``"endpoint"`` (position and velocity at the ends of every
@@ -138,6 +145,8 @@ class Settings:
     pitch_range: tuple | None = None
     min_duration: tuple = (0.05, 0.05, 0.05, 0.0)
     dt_bounds: tuple = (1e-5, 0.5)
+    fixed_durations: tuple | None = None
+    max_durations: tuple | None = None
     transcription: str = "index1"
     base_x: tuple = (-1.0, 3.0)
     base_z: tuple = (0.5, 1.1)
@@ -205,6 +214,16 @@ class Settings:
         for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name}: expected True or False, got {getattr(self, name)!r}")
+        for name in ("fixed_durations", "max_durations"):
+            val = getattr(self, name)
+            if val is None:
+                continue
+            try:
+                ok = all(d is None or (not isinstance(d, bool) and float(d) > 0) for d in val)
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ValueError(f"{name}: expected a duration > 0 (s) or None per domain, got {val!r}")
         h = self.torque_headroom
         if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h < 1.0:
             raise ValueError(f"torque_headroom: expected a share in [0, 1), got {h!r}")

@@ -84,11 +84,23 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
         lb[gam[free]] = ub[gam[free]] = 0.0
     # --- time steps (Eq. 3): dt_bounds and the minimum domain durations
     lo, hi = s.dt_bounds
+    for name in ("fixed_durations", "max_durations"):
+        val = getattr(s, name)
+        if val is not None and len(val) != len(L.nodes):
+            raise ValueError(f"{name}: expected {len(L.nodes)} values (one per domain), got {val!r}")
     for n, M in enumerate(L.nodes):
-        lb[L.dt_idx[n]] = max(lo, s.min_duration[n] / ((M - 1) // 2))
-        ub[L.dt_idx[n]] = hi
-        if lb[L.dt_idx[n]] >= hi:
-            raise ValueError(f"min_duration: domain {n + 1} needs dt >= {lb[L.dt_idx[n]]:g} above dt_bounds[1]={hi}")
+        intervals = (M - 1) // 2
+        k = L.dt_idx[n]
+        if s.fixed_durations is not None and s.fixed_durations[n] is not None:
+            lb[k] = ub[k] = float(s.fixed_durations[n]) / intervals
+            continue
+        lb[k] = max(lo, s.min_duration[n] / intervals)
+        ub[k] = hi
+        if s.max_durations is not None and s.max_durations[n] is not None:
+            ub[k] = min(hi, float(s.max_durations[n]) / intervals)
+        if lb[k] >= ub[k]:
+            raise ValueError(f"min_duration: domain {n + 1} needs dt >= {lb[k]:g}, above its upper bound {ub[k]:g} "
+                             "(dt_bounds[1] or max_durations)")
     # --- impact impulses (Eq. 7): dF_n >= 0; the second point of a flat foot
     # takes no tangential impulse (its tangential velocity row is implied)
     for n, imp in enumerate(L.imp_idx):

@@ -1,0 +1,87 @@
+"""Named presets: sets of NLP settings, resolved per terrain, documented here and only here.
+
+``solve_gait(terrain, preset="paper")``, ``sweep(..., preset="paper")`` and the
+CLI's ``--preset paper`` take them; settings given explicitly win over the
+preset's.
+
+``"paper"``: the paper's Table II timing (Chao & Hur), for comparing COT with
+its Table II. Every choice, and where it comes from:
+
+* **Domain durations fixed** from Table II's dt of the terrain, read through
+  the relation its step times obey (``benchmarks/steptime_formula.py``,
+  formula E): step time = sum_n dt_n (N_n - 1) with N = (20, 20, 20, 4), to
+  within 3 ms on all seven rows when dt_1 = dt_2 = 0.0285 s (printed 0.030).
+  So D1 = D2 = 19 x 0.0285 = 0.5415 s, D3 = 19 dt_3, D4 = 3 dt_4 with the
+  terrain's dt_3, dt_4. The durations, not the dt, are fixed: our dt_n is
+  one Hermite-Simpson interval (two node gaps), so ``dt_n = D_n / intervals_n``
+  at any node count. ``PAPER_TIMING="cap"`` caps them instead (variant).
+* **min_duration = (0, 0, 0, 0)**: the fixed durations replace our default
+  0.05 s minima (the stairs' D3 of 0.076-0.114 s is above them anyway).
+* **d_min** = :data:`PAPER_D_MIN`, fitted once on flat ground so that the best
+  COT of seeds 0-3 is the paper's 0.096 (the fit curve is in
+  benchmarks/README.md, "Table II under the paper preset"), then held on every
+  terrain.
+* Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
+  contact rows, ...).
+
+Only the seven Table II terrains have a "paper" timing; another terrain is
+refused with an error naming it.
+"""
+from __future__ import annotations
+
+#: dt_1 = dt_2 behind every Table II step time (formula E, benchmarks/steptime_formula.py)
+PAPER_DT12 = 0.0285
+#: nodes per domain in the paper's step-time relation (formula E)
+PAPER_NODES = (20, 20, 20, 4)
+#: minimum COM travel of the paper preset (m): fitted on flat ground to the paper's COT 0.096
+PAPER_D_MIN = 0.8
+#: "fixed" (durations fixed) or "cap" (durations at most the paper's)
+PAPER_TIMING = "fixed"
+
+PRESETS = ("paper",)
+
+
+def paper_durations(name: str) -> tuple:
+    """Domain durations (s) of the Table II row ``name`` (a key of :data:`amber_opt.study.PAPER`)."""
+    from .study import PAPER
+    dt = PAPER[name][2]
+    dts = (PAPER_DT12, PAPER_DT12, dt[2], dt[3])
+    return tuple(round(d * (k - 1), 6) for d, k in zip(dts, PAPER_NODES))
+
+
+def table2_name(terrain) -> str | None:
+    """The Table II row of ``terrain`` (its key in ``amber_opt.study.PAPER``), or None."""
+    from .study import PAPER
+    from .terrain import parse_terrain
+    for name in PAPER:
+        if repr(parse_terrain(name)) == repr(terrain):
+            return name
+    return None
+
+
+def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min: float | None = None) -> dict:
+    """The settings of ``preset`` for ``terrain`` (an empty dict for None).
+
+    ``timing``: "fixed" or "cap" (default :data:`PAPER_TIMING`); ``d_min``:
+    override of :data:`PAPER_D_MIN` (for fitting it)."""
+    if preset is None:
+        return {}
+    if preset not in PRESETS:
+        raise ValueError(f"preset: expected one of {PRESETS} or None, got {preset!r}")
+    name = table2_name(terrain)
+    if name is None:
+        raise ValueError(f"preset: 'paper' has Table II timing for the paper's seven terrains only, "
+                         f"not {terrain!r}")
+    timing = PAPER_TIMING if timing is None else timing
+    if timing not in ("fixed", "cap"):
+        raise ValueError(f"timing: expected 'fixed' or 'cap', got {timing!r}")
+    key = "fixed_durations" if timing == "fixed" else "max_durations"
+    return {key: paper_durations(name), "min_duration": (0.0, 0.0, 0.0, 0.0),
+            "d_min": PAPER_D_MIN if d_min is None else float(d_min)}
+
+
+def apply_preset(preset, terrain, settings: dict) -> dict:
+    """``settings`` over the preset's for ``terrain`` (explicit settings win)."""
+    out = resolve_preset(preset, terrain)
+    out.update(settings)
+    return out

@@ -1,0 +1,54 @@
+"""Presets (amber_opt.presets): the paper's Table II timing as settings, and the duration settings."""
+import numpy as np
+import pytest
+
+from amber_opt import Flat, GaitNLP, Ramp, Stairs
+from amber_opt.presets import PAPER_D_MIN, apply_preset, paper_durations, resolve_preset
+from amber_opt.study import PAPER
+
+SMALL = (5, 5, 5, 3)
+
+
+def test_paper_durations_reproduce_table2_step_times():
+    """The preset's durations add up to each Table II step time (the relation of
+    benchmarks/steptime_formula.py) within 5 ms, on all seven rows."""
+    for name, (_, step_time, _) in PAPER.items():
+        assert abs(sum(paper_durations(name)) - step_time) < 0.005, name
+
+
+def test_resolve_per_terrain_and_explicit_settings_win():
+    s = resolve_preset("paper", Stairs(0.08, 0.5))
+    assert s["fixed_durations"] == paper_durations("stairs:0.08,0.5")
+    assert s["min_duration"] == (0.0, 0.0, 0.0, 0.0) and s["d_min"] == PAPER_D_MIN
+    assert resolve_preset(None, Flat()) == {}
+    assert resolve_preset("paper", Ramp(-0.2), timing="cap")["max_durations"] == paper_durations("ramp:-0.2")
+    assert apply_preset("paper", Flat(), dict(d_min=0.5, mu=0.8))["d_min"] == 0.5
+    with pytest.raises(ValueError, match="preset"):
+        resolve_preset("papr", Flat())
+    with pytest.raises(ValueError, match="Ramp\\(0.05\\)"):
+        resolve_preset("paper", Ramp(0.05))
+
+
+def test_fixed_and_max_durations_are_dt_bounds():
+    D = paper_durations("flat")
+    nlp = GaitNLP(Flat(), nodes=SMALL, **resolve_preset("paper", Flat()))
+    L = nlp.layout
+    intervals = np.array([(M - 1) // 2 for M in L.nodes])
+    assert np.allclose(nlp.lb[L.dt_idx] * intervals, D) and np.array_equal(nlp.lb[L.dt_idx], nlp.ub[L.dt_idx])
+    cap = GaitNLP(Flat(), nodes=SMALL, max_durations=(0.4, None, 0.2, None))
+    assert cap.ub[L.dt_idx[0]] == pytest.approx(0.2) and cap.ub[L.dt_idx[2]] == pytest.approx(0.1)
+    assert cap.ub[L.dt_idx[1]] == 0.5 and cap.lb[L.dt_idx[0]] == pytest.approx(0.025)
+    with pytest.raises(ValueError, match="fixed_durations"):
+        GaitNLP(Flat(), nodes=SMALL, fixed_durations=(0.5, 0.5, 0.2))
+    with pytest.raises(ValueError, match="max_durations"):
+        GaitNLP(Flat(), nodes=SMALL, max_durations=(0.5, -1, 0.2, None))
+    with pytest.raises(ValueError, match="min_duration"):   # a cap below the minimum duration
+        GaitNLP(Flat(), nodes=SMALL, max_durations=(0.01, None, None, None))
+
+
+@pytest.mark.slow
+def test_solve_with_the_paper_preset_keeps_its_durations():
+    from amber_opt import solve_gait
+    g = solve_gait(Flat(), seed=0, nodes=SMALL, preset="paper", ipopt_options=dict(max_iter=60))
+    assert np.allclose(g.durations, paper_durations("flat"), rtol=1e-9)
+    assert g.settings["d_min"] == PAPER_D_MIN and g.stats["preset"] == "paper"

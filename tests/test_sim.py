@@ -91,3 +91,29 @@ def test_walk_test_report(gait):
     limp = dataclasses.replace(gait, u=np.zeros_like(gait.u))
     bad = walk_test(limp, steps=3, controller=PDController(kp=0.0, kd=0.0))
     assert not bad.walks and bad.reason and bad.robust is None
+
+
+def test_phase_never_stalls_when_the_hip_does(gait):
+    """OutputController's phase: with the hip held at the step's start, min_phase_rate keeps the
+    reference moving at that share of the clock (and carries it into the next step past the step's
+    end); with 0 the phase stays frozen with the hip."""
+    from amber_opt.sim import OutputController, Reference
+    r = gait.robot()
+    ref = Reference(gait, r)
+
+    def phases(rate, times):
+        ctx = dict(ref=ref, robot=r, gait=gait, pin_data=r.model.createData())
+        ctrl = OutputController(min_phase_rate=rate)
+        out = []
+        for t in times:
+            ctrl(t, gait.q[0], gait.v[0], ctx)
+            out.append((ctx["ctrl_state"]["step"], ctx["ctrl_state"]["tau"]))
+        return out
+    times = [0.0, 0.1, 0.2, 0.3]
+    frozen = phases(0.0, times)
+    assert all(s == 0 and tau == pytest.approx(frozen[0][1]) for s, tau in frozen)
+    moving = phases(0.5, times)
+    assert [s for s, _ in moving] == [0] * 4
+    assert np.allclose(np.diff([tau for _, tau in moving]), 0.05)
+    late = phases(1.0, [0.0, ref.T + 0.1])
+    assert late[-1][0] == 1 and late[-1][1] == pytest.approx(0.1 + late[0][1])

@@ -28,7 +28,11 @@ class OutputController:
 
     Phase: the step index and the time in the step come from the hip's x
     relative to the step's start (so a slow or fast robot stays on the
-    reference's path instead of on its clock). (Scaling the reference velocity
+    reference's path instead of on its clock), but never slower than
+    ``min_phase_rate`` times the clock: where the robot stops, a phase tied to
+    the hip alone would freeze the reference with it (measured: a flat gait
+    whose hip stalled in D1 stood still for the rest of the run; 0 restores
+    the hip-only phase). (Scaling the reference velocity
     by the actual over the reference hip speed was measured and removed: it fed
     speed back, the robot sped up to 1.8 m/s and fell after 5 steps.)
     Loaded points: those touching the ground in the simulation that are
@@ -52,6 +56,7 @@ class OutputController:
     w_pitch: float = 10.0
     w_ff: float = 0.1
     pin_actual: bool = False
+    min_phase_rate: float = 0.5
 
     def __call__(self, t, q, v, ctx):
         import pinocchio as pin
@@ -60,10 +65,16 @@ class OutputController:
         prog = q[0] - ref.g.q[0, 0]
         if ref.dx > 0:
             step = max(int(prog // ref.dx), st.get("step", 0))  # never step back
+            tau = ref.tau_of_progress(prog - step * ref.dx)
+            if self.min_phase_rate > 0 and step == st.get("step") and "tau" in st:
+                # the phase never stalls: at least min_phase_rate x the clock since the last call
+                tau = max(tau, st["tau"] + self.min_phase_rate * (t - st["t"]))
+                if tau > ref.T:  # the clock carried the phase past the step's end
+                    step, tau = step + 1, tau - ref.T
         else:
             step = int(t // ref.T)
-        st["step"] = step
-        tau = ref.tau_of_progress(prog - step * ref.dx) if ref.dx > 0 else t - step * ref.T
+            tau = t - step * ref.T
+        st["step"], st["tau"], st["t"] = step, tau, t
         qr, vr, ar, ur, dom = ref.at(step, tau)
         m, d = r.model, ctx["pin_data"]
         pin.computeAllTerms(m, d, q, v)

@@ -19,6 +19,14 @@ trajectories to ``results/study200/best/<terrain>_<k>.npz``. Each chunk's wall
 time is appended to ``results/study200/chunks.jsonl``. The analysis (Fig. 6,
 Table II, the paper's statements, how many guesses a user needs, local
 optima) is ``benchmarks/study200_report.py``.
+
+Version pin: a store records the package version it was made with, and a
+sweep refuses to resume it under another (``StoreMismatch``). The study's
+stores are version 0.5.0 (commit 3de8562); to resume them after a version
+change, run this script from that commit's tree, writing into the checkout::
+
+    mkdir -p /tmp/tree05 && git archive 3de8562 | tar xf - -C /tmp/tree05 && cd /tmp/tree05 && \
+    PYTHONPATH=. python benchmarks/study200.py --git-commit --out /path/to/checkout/benchmarks/results/study200
 """
 from __future__ import annotations
 

@@ -34,7 +34,7 @@ PAPER_DT12 = 0.0285
 #: nodes per domain in the paper's step-time relation (formula E)
 PAPER_NODES = (20, 20, 20, 4)
 #: minimum COM travel of the paper preset (m): fitted on flat ground to the paper's COT 0.096
-PAPER_D_MIN = 0.8
+PAPER_D_MIN = 1.1
 #: "fixed" (durations fixed) or "cap" (durations at most the paper's)
 PAPER_TIMING = "fixed"
 

@@ -156,12 +156,21 @@ class GaitResult:
             return q
         return q, swap(v, R.v), swap(a, R.v), swap(u, R.u)
 
+    @property
+    def cot_variants(self) -> dict:
+        """COT in other papers' definitions (``positive_work``,
+        ``with_impact_losses``) with ``impact_loss`` and ``energy`` in J; see
+        :func:`amber_opt.solve.cot_variants`. Empty for files written before."""
+        return dict(self.stats.get("cot_variants", {}))
+
     def summary(self) -> str:
         dt = ", ".join(f"{d:.4g}" for d in self.dt)
+        cv = self.cot_variants
         lines = [
             f"status        {self.status} ({self.status_code}){'' if self.success else '  [NOT CONVERGED]'}",
             f"terrain       {self.terrain!r}   nodes {tuple(self.nodes)}   seed {self.seed}",
-            f"COT           {self.cot:.4f}",
+            f"COT           {self.cot:.4f}" + (f"   (positive work only {cv['positive_work']:.4f}, with impact losses "
+                                                  f"{cv['with_impact_losses']:.4f})" if cv else ""),
             f"speed         {self.speed:.3f} m/s   step length {self.step_length:.3f} m   step time {self.step_time:.3f} s",
             f"dt            [{dt}] s",
             f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",

@@ -19,7 +19,7 @@ import traceback
 
 import numpy as np
 
-from .hermite_simpson import cost_of_transport
+from .hermite_simpson import cost_of_transport, simpson_factors
 from .model import RobotModel
 from .nlp import GaitNLP
 from .result import GaitResult
@@ -312,6 +312,39 @@ def physical_cot(nlp: GaitNLP, x) -> float:
     return cost_of_transport(X[:, L.sl_u], X[:, L.sl_v][:, r.actuated], x[L.dt_idx], nlp.nodes, r.weight, d)
 
 
+def cot_variants(nlp: GaitNLP, x) -> dict:
+    """COT in the definitions other papers use, beside Eq. 11's (all over m g d,
+    d the COM travel, Simpson's rule over the nodes):
+
+    * ``positive_work``: only positive actuator work, sum_i max(u_i v_i, 0);
+    * ``with_impact_losses``: Eq. 11's |u_i v_i| plus the kinetic energy the
+      impacts dissipate (``impact_loss``, J: 1/2 v-^T M v- - 1/2 v+^T M v+ at
+      every transition with a strike);
+    * ``impact_loss`` (J) and ``energy`` (J, Eq. 9) themselves."""
+    import pinocchio as pin
+    L, r = nlp.layout, nlp.robot
+    X = L.node_view(np.asarray(x, float))
+    g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]
+    d = r.com(X[g1, L.sl_q])[0] - r.com(X[g0, L.sl_q])[0]
+    P = X[:, L.sl_u] * X[:, L.sl_v][:, r.actuated]
+    w = simpson_factors(nlp.nodes) * np.repeat(np.asarray(x, float)[L.dt_idx], nlp.nodes)
+    energy = float(np.sum(w * np.abs(P).sum(axis=1)))
+    positive = float(np.sum(w * np.maximum(P, 0.0).sum(axis=1)))
+    data = r.model.createData()
+    loss = 0.0
+    for n, tr in enumerate(nlp.seq.transitions):
+        if not tr.impact:
+            continue
+        pre, post = L.domain_nodes[n][-1], L.domain_nodes[nlp.seq.next_domain(n)][0]
+        q, vm, vp = X[pre, L.sl_q], X[pre, L.sl_v], X[post, L.sl_v]
+        M = pin.crba(r.model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        loss += 0.5 * float(vm @ M @ vm - vp @ M @ vp)
+    mgd = r.weight * d if d > 0 else float("nan")
+    return dict(eq11=float(energy / mgd), positive_work=float(positive / mgd),
+                with_impact_losses=float((energy + loss) / mgd), impact_loss=float(loss), energy=energy)
+
+
 def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solve_time, seed,
                  ipopt_options=None, stats=None) -> GaitResult:
     """Turn a solution vector of ``nlp`` into a GaitResult."""
@@ -347,5 +380,6 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
         dt=np.array([D["dt"] for D in U]), seed=seed, terrain=nlp.terrain, nodes=tuple(nlp.nodes),
         total_mass=r.total_mass, x=x, t=np.concatenate(t_list), q=q, v=v, a=a, u=u, contact_forces=F,
         domain=np.concatenate(dom), settings=nlp.settings.as_dict(), ipopt_options=dict(ipopt_options or {}),
-        stats=dict(stats or {}), durations=np.array(durations), sequence=nlp.seq.to_dict(),
+        stats=dict(stats or {}, cot_variants=cot_variants(nlp, x)), durations=np.array(durations),
+        sequence=nlp.seq.to_dict(),
         robot_spec=dict(r.spec) if r.spec else None)

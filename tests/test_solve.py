@@ -206,3 +206,17 @@ def test_guess_from_a_gait_at_other_nodes(gait):
 def _shorter(gait):
     import dataclasses
     return dataclasses.replace(gait, x=gait.x[:-3])
+
+
+def test_cot_variants(gait, tmp_path):
+    """COT in other papers' definitions: positive work only lies in (0, Eq. 11's]; impact losses are
+    dissipated energy (>= 0) and add to Eq. 11's; the Eq. 11 value is the gait's COT; the variants
+    survive save/load."""
+    cv = gait.cot_variants
+    assert cv["eq11"] == pytest.approx(gait.cot, rel=1e-12)
+    assert 0.0 < cv["positive_work"] <= cv["eq11"]
+    assert cv["impact_loss"] >= 0.0
+    mgd = cv["energy"] / cv["eq11"]
+    assert cv["with_impact_losses"] == pytest.approx(cv["eq11"] + cv["impact_loss"] / mgd, rel=1e-12)
+    assert "positive work only" in gait.summary()
+    assert GaitResult.load(gait.save(tmp_path / "g.npz")).cot_variants == cv

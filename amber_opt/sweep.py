@@ -390,7 +390,10 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
             state["best"] = rec["cot"] if math.isnan(state["best"]) else min(state["best"], rec["cot"])
         if bar is not None:
             bar.set_postfix(converged=state["conv"], best_cot=f"{state['best']:.4f}", refresh=False)
-            bar.update(1)
+            if bar.n + 1 >= bar.total:
+                bar.n += 1  # the last run: close() draws the final line, once
+            else:
+                bar.update(1)
 
     try:
         if todo:

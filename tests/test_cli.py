@@ -58,7 +58,11 @@ def test_sweep_and_histogram(tmp_path):
             "--ipopt", "max_iter=40", "--workers", "2", "--quiet")
     assert r.returncode == 0, r.stderr
     assert "sweep of Flat()" in r.stdout and len(list(store.glob("run_*.npz"))) == 2
-    r = run("sweep", "--terrain", "flat", "--n", "2", "--store", str(store), "--nodes", "5,5,5,3",
+    r = run("sweep", "--terrain", "flat", "--n", "3", "--store", str(store), "--nodes", "5,5,5,3",
+            "--ipopt", "max_iter=40", "--workers", "1")
+    assert r.returncode == 0 and "1 solved now" in r.stdout
+    assert r.stderr.replace("\r", "\n").count("100%") == 1, r.stderr   # the final progress line, once
+    r = run("sweep", "--terrain", "flat", "--n", "3", "--store", str(store), "--nodes", "5,5,5,3",
             "--ipopt", "max_iter=40", "--quiet")
     assert r.returncode == 0 and "0 solved now" in r.stdout
     png = tmp_path / "h.png"
@@ -86,6 +90,9 @@ def test_table2_small(tmp_path):
     (["solve", "--init", "/no/such/gait.npz"], "--init"),
     (["sweep", "--workers", "0", "--store", "/tmp/amber_opt_bad_sweep"], "--workers"),
     (["sweep", "--store", "README.md"], "--store"),
+    (["sweep", "--simulate", "-2", "--store", "/tmp/amber_opt_bad_sweep"], "--simulate"),
+    (["solve", "--preset", "papr"], "--preset"),
+    (["solve", "--preset", "paper", "--terrain", "ramp:0.05"], "preset"),
     (["table2", "--seeds", "0"], "--seeds"),
     (["animate", "/no/such/gait.npz", "--out", "x.gif", "--fps", "0"], "--fps"),
     (["solve", "--nodes", "a,b"], "--nodes"),

@@ -39,6 +39,7 @@ def run_one(job):
     return dict(job, status=g.status, success=bool(g.success), cot=float(g.cot), iterations=int(g.iterations),
                 solve_time=float(g.solve_time), durations=[float(d) for d in g.durations],
                 step_time=float(g.step_time), speed=float(g.speed), travel=float(g.step_length),
+                cot_variants=g.cot_variants,
                 verified=None if rep is None else bool(rep.ok),
                 verify_failed=[] if rep is None else [c.name for c in rep.checks if not c.passed])
 

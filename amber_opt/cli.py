@@ -144,10 +144,7 @@ def _solve(args) -> int:
             sys.stderr.write(f"\r  iteration {it:5d}  objective {obj:10.4g}  infeasibility {inf_pr:9.2e}   ")
             sys.stderr.flush()
     init = _load_gait(args.init, "--init") if args.init else None
-    robot = None
-    if args.mass is not None:
-        from .model import load_amber3
-        robot = load_amber3(total_mass=args.mass)
+    robot = _robot(args)
     gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
                       progress=None if args.quiet else progress, initial_guess=init, robot=robot,
                       preset=args.preset, **parse_kv(args.set, "--set"))
@@ -161,6 +158,18 @@ def _solve(args) -> int:
         overview(gait, out=plot)
         print(f"wrote {plot}")
     return 0 if gait.success else 1
+
+
+def _robot(args):
+    """--robot FILE (a JSON robot description) and/or --mass; None: AMBER 3 at 33.4 kg."""
+    from .model import load_amber3, load_robot_file
+    if args.robot is not None:
+        try:
+            return load_robot_file(args.robot, total_mass=args.mass)
+        except ValueError as e:
+            msg = str(e)
+            raise ValueError("--robot" + msg[len("robot"):] if msg.startswith("robot") else f"--robot: {msg}") from None
+    return None if args.mass is None else load_amber3(total_mass=args.mass)
 
 
 def _executor(args):
@@ -184,10 +193,7 @@ def _sweep(args) -> int:
         raise ValueError(f"--store: {args.store!r} is a file; a sweep store is a directory")
     terrain = parse_terrain(args.terrain)
     nodes = _parse_nodes(args.nodes)
-    robot = None
-    if args.mass is not None:
-        from .model import load_amber3
-        robot = load_amber3(total_mass=args.mass)
+    robot = _robot(args)
     r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
               workers=args.workers, max_wall_time=args.max_wall_time, progress=not args.quiet, robot=robot,
               simulate=args.simulate, preset=args.preset, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
@@ -334,7 +340,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--plot", default=None, metavar="FILE", help="also draw the gait (.png/.svg/.pdf)")
     v.add_argument("--init", default=None, metavar="GAIT",
                    help="warm start from a gait file (any node counts, any terrain: resampled); --seed is then unused")
-    v.add_argument("--mass", type=POS_FLOAT, default=None, help="AMBER 3's total mass in kg (default 33.4, the paper's)")
+    v.add_argument("--mass", type=POS_FLOAT, default=None, help="the robot's total mass in kg (default: AMBER 3 at 33.4, the paper's)")
+    v.add_argument("--robot", default=None, metavar="JSON",
+                   help="another robot: a JSON file with urdf, contact_frames, actuated_joints, leg_swap, "
+                        "contact_swap (see amber_opt.model.load_robot_file; default AMBER 3)")
     v.add_argument("--quiet", action="store_true", help="no progress line")
     v.add_argument("--verbose", action="store_true", help="a progress line every iteration")
     v.set_defaults(func=_solve)
@@ -351,7 +360,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=POS_INT, default=None, help="local processes (default: one per core)")
     w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
     w.add_argument("--max-wall-time", type=POS_FLOAT, default=300.0, help="per-run limit in s (default 300)")
-    w.add_argument("--mass", type=POS_FLOAT, default=None, help="AMBER 3's total mass in kg (default 33.4, the paper's)")
+    w.add_argument("--mass", type=POS_FLOAT, default=None, help="the robot's total mass in kg (default: AMBER 3 at 33.4, the paper's)")
+    w.add_argument("--robot", default=None, metavar="JSON",
+                   help="another robot: a JSON file with urdf, contact_frames, actuated_joints, leg_swap, "
+                        "contact_swap (see amber_opt.model.load_robot_file; default AMBER 3)")
     w.add_argument("--simulate", type=NONNEG_INT, default=0, metavar="STEPS",
                    help="walk every converged gait STEPS steps in MuJoCo and record whether it walked (default 0: no)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")

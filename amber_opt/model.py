@@ -341,6 +341,44 @@ def load_amber3(total_mass: float | None = amber3.PAPER_MASS) -> RobotModel:
     return r
 
 
+ROBOT_FILE_FIELDS = ("urdf", "contact_frames", "actuated_joints", "leg_swap", "contact_swap")
+
+
+def load_robot_file(path, total_mass: float | None = None) -> RobotModel:
+    """A robot described by a JSON file: ``urdf`` (a path, relative to the JSON
+    file, or the XML text), ``contact_frames``, ``actuated_joints``,
+    ``leg_swap`` and ``contact_swap`` (lists of name pairs), optionally
+    ``total_mass`` (kg), ``torque_limit`` (N m) and ``name``: the arguments of
+    :meth:`RobotModel.from_urdf`. ``total_mass`` given here wins over the
+    file's. Errors name ``robot`` and the field."""
+    import json
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"robot: no such file {str(path)!r}")
+    try:
+        d = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"robot: {str(path)!r} is not a JSON robot description ({e})") from None
+    if not isinstance(d, dict):
+        raise ValueError(f"robot: {str(path)!r} must hold a JSON object")
+    missing = [k for k in ROBOT_FILE_FIELDS if k not in d]
+    unknown = sorted(set(d) - set(ROBOT_FILE_FIELDS) - {"total_mass", "torque_limit", "name"})
+    if missing or unknown:
+        raise ValueError(f"robot: {str(path)!r} " + (f"lacks {', '.join(missing)}" if missing else "")
+                         + ("; " if missing and unknown else "") + (f"has unknown fields {unknown}" if unknown else ""))
+    urdf = str(d["urdf"])
+    if not urdf.lstrip().startswith("<"):
+        up = Path(urdf) if Path(urdf).is_absolute() else path.parent / urdf
+        if not up.is_file():
+            raise ValueError(f"robot: urdf {urdf!r} not found (relative paths are from {str(path.parent)!r})")
+        urdf = str(up)
+    kw = {k: d[k] for k in ("torque_limit", "name") if k in d}
+    mass = total_mass if total_mass is not None else d.get("total_mass")
+    return RobotModel.from_urdf(urdf, d["contact_frames"], d["actuated_joints"],
+                                [tuple(p) for p in d["leg_swap"]], [tuple(p) for p in d["contact_swap"]],
+                                total_mass=mass, **kw)
+
+
 def robot_from_spec(spec: dict | None, total_mass: float | None = None) -> RobotModel:
     """The RobotModel a result recorded (``RobotModel.spec``). ``spec`` None
     (files written before results recorded their robot): AMBER 3 at ``total_mass``."""

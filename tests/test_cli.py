@@ -1,8 +1,11 @@
 """The amber-opt command line, in subprocesses."""
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
 
 pytestmark = pytest.mark.slow
 
@@ -92,6 +95,8 @@ def test_table2_small(tmp_path):
     (["sweep", "--store", "README.md"], "--store"),
     (["sweep", "--simulate", "-2", "--store", "/tmp/amber_opt_bad_sweep"], "--simulate"),
     (["solve", "--preset", "papr"], "--preset"),
+    (["solve", "--robot", "README.md"], "--robot: 'README.md' is not a JSON robot description"),
+    (["sweep", "--robot", "/no/such/robot.json", "--store", "/tmp/amber_opt_bad_sweep"], "--robot: no such file"),
     (["solve", "--preset", "paper", "--terrain", "ramp:0.05"], "preset"),
     (["table2", "--seeds", "0"], "--seeds"),
     (["animate", "/no/such/gait.npz", "--out", "x.gif", "--fps", "0"], "--fps"),
@@ -157,3 +162,19 @@ def test_export_of_unconverged_gait_warns(tmp_path):
     r = run("export", str(g), "--out", str(out))
     assert r.returncode == 0 and "did not converge" in r.stderr
     assert "# converged: False" in out.read_text()
+
+
+def test_solve_another_robot_from_a_json_file(tmp_path):
+    """--robot: a URDF robot from a JSON description (here AMBER 3's URDF, models/amber3_robot.json);
+    the gait records it, so it rebuilds; a description lacking a field names it."""
+    out = tmp_path / "g.npz"
+    r = run("solve", "--robot", str(ROOT / "models" / "amber3_robot.json"), "--mass", "30", "--nodes", "3,3,3,3",
+            "--ipopt", "max_iter=5", "--out", str(out), "--quiet")
+    assert r.returncode in (0, 1), r.stderr
+    from amber_opt import GaitResult
+    g = GaitResult.load(out)
+    assert g.robot_spec["loader"] == "urdf" and g.robot().total_mass == pytest.approx(30.0)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"urdf": "x.urdf"}')
+    r = run("solve", "--robot", str(bad))
+    assert r.returncode == 2 and "--robot" in r.stderr and "contact_frames" in r.stderr

@@ -24,7 +24,7 @@ from _common import header, single_thread_env  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "results" / "paper_preset.jsonl"
-KEY = ("mode", "timing", "d_min", "terrain", "seed")
+KEY = ("mode", "timing", "d_min", "terrain", "seed", "extra")
 
 
 def run_one(job):
@@ -34,6 +34,7 @@ def run_one(job):
     from amber_opt.terrain import parse_terrain
     terrain = parse_terrain(job["terrain"])
     settings = resolve_preset("paper", terrain, timing=job["timing"], d_min=job["d_min"])
+    settings.update(json.loads(job["extra"]))
     g = solve_gait(terrain, seed=job["seed"], **settings)
     rep = verify(g) if g.success else None
     return dict(job, status=g.status, success=bool(g.success), cot=float(g.cot), iterations=int(g.iterations),
@@ -51,7 +52,7 @@ def load():
 
 
 def key(r):
-    return tuple(r[k] for k in KEY)
+    return tuple(r.get(k, "{}") if k == "extra" else r[k] for k in KEY)
 
 
 def report(rows):
@@ -75,19 +76,23 @@ def report(rows):
     tab = [r for r in rows if r["mode"] == "table2"]
     if tab:
         print("\nTable II under the preset (best verified COT; paper's COT and step time):")
-        for timing in sorted({r["timing"] for r in tab}):
-            for d in sorted({r["d_min"] for r in tab if r["timing"] == timing}):
-                print(f"  timing {timing}, d_min {d}")
-                for name in PAPER:
-                    rs = [r for r in tab if r["timing"] == timing and r["d_min"] == d and r["terrain"] == name]
-                    if not rs:
-                        continue
-                    ok = [r for r in rs if r["success"]]
-                    ver = [r for r in ok if r["verified"]]
-                    b = min(ver, key=lambda r: r["cot"]) if ver else None
-                    print(f"    {name:<16} COT {b['cot'] if b else float('nan'):.4f} (paper {PAPER[name][0]:.3f}); "
-                          f"step time {b['step_time'] if b else float('nan'):.3f} s (paper {PAPER[name][1]:.2f}); "
-                          f"converged {len(ok)}/{len(rs)}, verified {len(ver)}")
+        groups = sorted({(r["timing"], r["d_min"], r.get("extra", "{}")) for r in tab})
+        for timing, d, extra in groups:
+            print(f"  timing {timing}, d_min {d}, over the preset: {extra}")
+            for name in PAPER:
+                rs = [r for r in tab if (r["timing"], r["d_min"], r.get("extra", "{}")) == (timing, d, extra)
+                      and r["terrain"] == name]
+                if not rs:
+                    continue
+                ok = [r for r in rs if r["success"]]
+                ver = [r for r in ok if r["verified"]]
+                b = min(ver, key=lambda r: r["cot"]) if ver else None
+                cv = (b or {}).get("cot_variants") or {}
+                alt = (f"; positive work {cv['positive_work']:.4f}, with impact losses {cv['with_impact_losses']:.4f}"
+                       if cv else "")
+                print(f"    {name:<16} COT {b['cot'] if b else float('nan'):.4f} (paper {PAPER[name][0]:.3f}){alt}; "
+                      f"step time {b['step_time'] if b else float('nan'):.3f} s (paper {PAPER[name][1]:.2f}); "
+                      f"converged {len(ok)}/{len(rs)}, verified {len(ver)}")
 
 
 def main(argv=None):
@@ -98,6 +103,7 @@ def main(argv=None):
     p.add_argument("--timing", nargs="*", default=None)
     p.add_argument("--terrains", nargs="*", default=None)
     p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--set", nargs="*", default=[], help="settings over the preset's (a hypothesis), key=value")
     a = p.parse_args(argv)
     single_thread_env()
     print(header(), flush=True)
@@ -111,7 +117,9 @@ def main(argv=None):
     else:
         dmins, timings, terrains = a.d_min or [PAPER_D_MIN], a.timing or ["fixed"], a.terrains or list(PAPER)
     done = {key(r) for r in load()}
-    jobs = [dict(mode=a.mode, timing=t, d_min=d, terrain=name, seed=s)
+    from _common import parse_kv
+    extra = json.dumps(parse_kv(a.set), sort_keys=True)
+    jobs = [dict(mode=a.mode, timing=t, d_min=d, terrain=name, seed=s, extra=extra)
             for t in timings for d in dmins for name in terrains for s in range(a.seeds)]
     jobs = [j for j in jobs if key(j) not in done]
     print(f"{len(jobs)} solves to run", flush=True)

@@ -56,6 +56,16 @@ def optima(recs, cot_rtol=0.01, dur_tol=0.005):
     return sorted(groups, key=lambda g: min(x["cot"] for x in g))
 
 
+def variants_of(path):
+    """COT variants of a stored gait (recomputed from its x through its own NLP)."""
+    from amber_opt import GaitNLP, GaitResult
+    from amber_opt.solve import cot_variants
+    g = GaitResult.load(path)
+    nlp = GaitNLP(g.terrain, nodes=g.nodes, robot=g.robot(),
+                  **{k: (tuple(v) if isinstance(v, list) else v) for k, v in g.settings.items()})
+    return cot_variants(nlp, g.x)
+
+
 def main(argv=None):
     from amber_opt import plots
     from amber_opt.study import PAPER, slug, trends
@@ -73,8 +83,8 @@ def main(argv=None):
     chunks = [json.loads(line) for line in (OUT / "chunks.jsonl").read_text().splitlines()] \
         if (OUT / "chunks.jsonl").exists() else []
     sweeps, rows, md = {}, [], ["# The study at the paper's scale (results so far)", "", "```", header(), "```", ""]
-    md += ["| terrain | runs | converged | verified (of converged) | statuses | wall (2 workers) | "
-           "COT best verified / median / max | paper best |", "|---|---|---|---|---|---|---|---|"]
+    md += ["| terrain | runs | converged | verified (of converged) | statuses | wall of its runs | "
+           "median solve time | COT best verified / median / max | paper best |", "|---|---|---|---|---|---|---|---|---|"]
     curves = {}
     opt_lines = []
     for name in PAPER:
@@ -87,6 +97,9 @@ def main(argv=None):
         sweeps[name] = r
         ok, ver = r.converged, r.verified
         wall = sum(c["wall"] for c in chunks if c["terrain"] == name)
+        workers = sorted({c["workers"] for c in chunks if c["terrain"] == name})
+        wk = "/".join(str(w) for w in workers) + (" worker" if workers == [1] else " workers")
+        med_t = float(np.median([x["solve_time"] for x in r.records if x["solve_time"] == x["solve_time"]]))
         cots = np.array([x["cot"] for x in ver])
         best = min(ver, key=lambda x: x["cot"]) if ver else None
         st = ", ".join(f"{k} {v}" for k, v in sorted(r.counts().items()))
@@ -97,7 +110,7 @@ def main(argv=None):
                 fails[f] = fails.get(f, 0) + 1
         if fails:
             share += " fails: " + ", ".join(f"{k} {v}" for k, v in sorted(fails.items()))
-        md.append(f"| {name} | {r.n} | {len(ok)} | {share} | {st} | {wall / 60:.0f} min | "
+        md.append(f"| {name} | {r.n} | {len(ok)} | {share} | {st} | {wall / 60:.0f} min ({wk}) | {med_t:.1f} s | "
                   + (f"{cots.min():.4f} / {np.median(cots):.4f} / {cots.max():.4f}" if len(cots) else "-")
                   + f" | {PAPER[name][0]:.3f} |")
         rows.append(dict(terrain=name, cot_min=None if best is None else best["cot"],
@@ -129,6 +142,24 @@ def main(argv=None):
             continue
         md.append(f"| {row['terrain']} | {row['cot_min']:.4f} / {row['paper'][0]:.3f} | {row['step_time']:.2f} / "
                   f"{row['paper'][1]:.2f} | {row['speed']:.3f} | [{', '.join(f'{d:.3g}' for d in row['dt'])}] |")
+    md += ["", "COT of the best verified gaits (the three kept in `best/`) in other definitions "
+           "(`GaitResult.cot_variants`): positive actuator work only, and Eq. 11 plus the kinetic energy "
+           "the impacts dissipate:", "",
+           "| terrain | gait | COT Eq. 11 | positive work only | with impact losses | impact loss (J) | paper |",
+           "|---|---|---|---|---|---|---|"]
+    impact_rows = []
+    for row in rows:
+        for path in sorted((OUT / "best").glob(f"{slug(row['terrain'])}_*.npz")):
+            cv = variants_of(path)
+            md.append(f"| {row['terrain']} | {path.stem} | {cv['eq11']:.4f} | {cv['positive_work']:.4f} | "
+                      f"{cv['with_impact_losses']:.4f} | {cv['impact_loss']:.1f} | {row['paper'][0]:.3f} |")
+            if path.stem.endswith("_0"):
+                impact_rows.append(dict(row, cot_min=cv["with_impact_losses"]))
+    if impact_rows:
+        md += ["", "The paper's trends on the best gaits' COT with impact losses:", ""]
+        for t in trends(impact_rows) or [dict(trend="none can be checked yet", holds=None, values={})]:
+            md.append(f"* {'-' if t['holds'] is None else ('holds' if t['holds'] else 'FAILS')}: {t['trend']} "
+                      f"({', '.join(f'{k} {v:.4g}' for k, v in t['values'].items())})")
     md += ["", "The paper's trends on our best verified gaits:", ""]
     tr = trends(rows)
     if not tr:
@@ -147,6 +178,19 @@ def main(argv=None):
         if a_ in low and b_ in low and "flat" in low:
             md.append(f"* steeper descents give more low-COT gaits: share of runs below 0.2: flat {low['flat']:.2f}, "
                       f"{a_} {low[a_]:.2f}, {b_} {low[b_]:.2f}")
+    spread = {}
+    for name, r in sweeps.items():
+        c = r.cots
+        if len(c) > 5:
+            q = np.percentile(c, [10, 90])
+            spread[name] = q[1] / q[0]
+    for group, text in ((("ramp:0.1", "ramp:0.2"), "ascents give flatter histograms than flat ground"),
+                        (("stairs:-0.1,0.5", "stairs:0.08,0.5"), "stairs give flatter histograms than flat ground")):
+        have = [g for g in group if g in spread]
+        if have and "flat" in spread:
+            holds = all(spread[g] > spread["flat"] for g in have)
+            md.append(f"* {text} (spread 90/10 of converged COT): flat {spread['flat']:.2f}, "
+                      + ", ".join(f"{g} {spread[g]:.2f}" for g in have) + f" ({'holds' if holds else 'fails'})")
     for name, r in sweeps.items():
         c = r.cots
         if len(c) > 5:

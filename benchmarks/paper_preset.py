@@ -46,9 +46,15 @@ def run_one(job):
 
 
 def load():
+    """Every row, the last one of each key (a --rerun replaces earlier rows)."""
     if not OUT.exists():
         return []
-    return [json.loads(line) for line in OUT.read_text().splitlines() if line.strip()]
+    rows = {}
+    for line in OUT.read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            rows[key(r)] = r
+    return list(rows.values())
 
 
 def key(r):
@@ -104,6 +110,8 @@ def main(argv=None):
     p.add_argument("--terrains", nargs="*", default=None)
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--set", nargs="*", default=[], help="settings over the preset's (a hypothesis), key=value")
+    p.add_argument("--rerun", action="store_true",
+                   help="solve keys already recorded again (a run is deterministic; rows gain new fields)")
     a = p.parse_args(argv)
     single_thread_env()
     print(header(), flush=True)
@@ -116,7 +124,7 @@ def main(argv=None):
         dmins, timings, terrains = a.d_min or [0.6, 0.8, 1.0], a.timing or ["fixed"], ["flat"]
     else:
         dmins, timings, terrains = a.d_min or [PAPER_D_MIN], a.timing or ["fixed"], a.terrains or list(PAPER)
-    done = {key(r) for r in load()}
+    done = set() if a.rerun else {key(r) for r in load()}
     from _common import parse_kv
     extra = json.dumps(parse_kv(a.set), sort_keys=True)
     jobs = [dict(mode=a.mode, timing=t, d_min=d, terrain=name, seed=s, extra=extra)

@@ -49,7 +49,10 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=20)
     p.add_argument("--max-tries", type=int, default=8)
     p.add_argument("--robust", action="store_true")
+    p.add_argument("--out", default=None, help="study directory (default benchmarks/results/study200)")
     a = p.parse_args(argv)
+    if a.out:
+        globals()["OUT"] = Path(a.out).resolve()
     single_thread_env()
     print(header(), flush=True)
     log = OUT / "walking.jsonl"

@@ -37,7 +37,7 @@ FLAG_OF = {
               "total_mass": "--mass", "simulate": "--simulate",
               "max_wall_time": "--max-wall-time", "ipopt_options": "--ipopt"},
     "table2": {"nodes": "--nodes", "n": "--seeds", "store": "--store", "--terrain": "--terrains",
-               "workers": "--workers"},
+               "workers": "--workers", "simulate": "--simulate"},
     "plot": {"gait": "path"},
     "summary": {"total_mass": "--mass"},
 }
@@ -212,7 +212,8 @@ def _table2(args) -> int:
     plot = _out_path(args.plot, "--plot", PLOT_SUFFIXES) if args.plot else None
     store = args.store or ("runs/table2" if args.preset is None else f"runs/table2_{args.preset}")
     res = table2(seeds=args.seeds, store=store, terrains=terrains, nodes=nodes, workers=args.workers,
-                 executor=_executor(args), progress=not args.quiet, preset=args.preset, **parse_kv(args.set, "--set"))
+                 executor=_executor(args), progress=not args.quiet, preset=args.preset, simulate=args.simulate,
+                 **parse_kv(args.set, "--set"))
     print(format_table2(res))
     if plot is not None:
         from .plots import cot_histogram
@@ -384,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                    help="NLP settings for every terrain (see amber_opt.nlp.Settings)")
     _preset_option(t)
+    t.add_argument("--simulate", type=NONNEG_INT, default=0, metavar="STEPS",
+                   help="walk every converged gait STEPS steps in MuJoCo; the rows are the best gaits that walked "
+                        "(default 0: no simulation)")
     t.add_argument("--plot", default=None, metavar="FILE", help="also draw the Fig. 6 histograms")
     t.add_argument("--quiet", action="store_true", help="no progress bars")
     t.set_defaults(func=_table2)

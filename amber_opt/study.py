@@ -30,13 +30,16 @@ def slug(name: str) -> str:
 
 def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 21, 5), workers=None,
            executor=None, progress: bool = True, verify_runs: bool = True, log=print, preset: str | None = None,
-           **settings) -> dict:
+           simulate: int = 0, **settings) -> dict:
     """Solve (or resume) each terrain from ``seeds`` guesses; rows and trends.
 
     Each terrain's sweep is stored in ``store/<terrain>`` (base seed 0). The
     best row is the lowest-COT *verified* gait (every converged run is verified
     in its sweep) when ``verify_runs``, else the lowest-COT converged one.
     ``preset``: a named set of settings per terrain (:mod:`amber_opt.presets`).
+    ``simulate=N``: every converged run is also walked N steps in MuJoCo (see
+    :func:`amber_opt.sweep`) and the best row is the lowest-COT gait that
+    walked (and verified); each row also says how many walked.
     """
     from .sweep import sweep
     from .terrain import parse_terrain
@@ -46,11 +49,13 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
         terrain = parse_terrain(name)
         t0 = time.time()
         r = sweep(terrain, n=seeds, seed=0, store=Path(store) / slug(name), nodes=nodes, workers=workers,
-                  executor=executor, progress=progress, preset=preset, **settings)
+                  executor=executor, progress=progress, preset=preset, simulate=simulate, **settings)
         sweeps[name] = r
         ok = r.converged
         ver = len(r.verified) if verify_runs else None
         pool = r.verified if verify_runs else ok
+        if simulate:
+            pool = [x for x in pool if x.get("walks")]
         best = min(pool, key=lambda x: x["cot"]) if pool else None
         paper = PAPER.get(name, (None, None, None))
         row = dict(terrain=name, repr=repr(terrain), runs=r.n, converged=len(ok), verified=ver,
@@ -65,12 +70,13 @@ def table2(seeds: int = 10, store="runs/table2", terrains=None, nodes=(21, 21, 2
                    best_index=None if best is None else best["index"],
                    best_seed=None if best is None else best["seed"],
                    median_solve_time=None if not ok else float(np.median([x["solve_time"] for x in ok])),
-                   paper_cot=paper[0], paper_step_time=paper[1], paper_dt=paper[2])
+                   paper_cot=paper[0], paper_step_time=paper[1], paper_dt=paper[2],
+                   walked=len(r.walking) if simulate else None)
         rows.append(row)
         if log:
             log(f"{name}: {len(ok)}/{r.n} converged, {ver} verified, {row['wall']:.0f} s")
-    return dict(seeds=seeds, nodes=list(nodes), settings=settings, preset=preset, rows=rows, trends=trends(rows),
-                sweeps=sweeps)
+    return dict(seeds=seeds, nodes=list(nodes), settings=settings, preset=preset, simulate=simulate, rows=rows,
+                trends=trends(rows), sweeps=sweeps)
 
 
 def trends(rows) -> list:
@@ -104,8 +110,10 @@ def trends(rows) -> list:
 
 
 def format_table2(res: dict) -> str:
-    lines = ["terrain          | COT best (median) | paper | step time ours / paper (s) | speed (m/s) | "
-             "dt per domain of the best (s)     | converged | verified"]
+    walk = bool(res.get("simulate"))
+    lines = (["best gaits among those that walked {} steps in MuJoCo".format(res["simulate"])] if walk else []) + [
+        "terrain          | COT best (median) | paper | step time ours / paper (s) | speed (m/s) | "
+        "dt per domain of the best (s)     | converged | verified" + (" | walked" if walk else "")]
     for row in res["rows"]:
         pc = "-" if row["paper_cot"] is None else f"{row['paper_cot']:.3f}"
         pt = "-" if row["paper_step_time"] is None else f"{row['paper_step_time']:.2f}"
@@ -115,7 +123,8 @@ def format_table2(res: dict) -> str:
         dt = ", ".join(f"{d:.3g}" for d in row["dt"])
         lines.append(f"{row['terrain']:<16} | {row['cot_min']:.3f} ({row['cot_median']:.3f})     | {pc} | "
                      f"{row['step_time']:.2f} / {pt}                | {row['speed']:.3f}       | "
-                     f"[{dt}] | {row['converged']}/{row['runs']} | {row['verified']}")
+                     f"[{dt}] | {row['converged']}/{row['runs']} | {row['verified']}"
+                     + (f" | {row['walked']}" if walk else ""))
     lines.append("")
     lines.append("the paper's trends on our best gaits:")
     if not res["trends"]:

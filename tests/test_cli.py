@@ -83,6 +83,18 @@ def test_table2_small(tmp_path):
     assert (tmp_path / "fig6.png").exists()
 
 
+def test_table2_preset_and_simulate(tmp_path):
+    """table2 --preset paper --simulate N: stores under the preset, rows among walking gaits, a walked column."""
+    r = run("table2", "--seeds", "1", "--terrains", "flat", "--nodes", "5,5,5,3", "--store", str(tmp_path / "t2p"),
+            "--quiet", "--preset", "paper", "--simulate", "1")
+    assert r.returncode == 0, r.stderr
+    assert "walked 1 steps in MuJoCo" in r.stdout and "| walked" in r.stdout
+    import json
+    params = json.loads((tmp_path / "t2p" / "flat" / "sweep.json").read_text())
+    assert params["preset"] == "paper" and params["simulate"] == 1
+    assert params["settings"]["fixed_durations"] == [0.5415, 0.5415, 0.266, 3e-05]
+
+
 @pytest.mark.parametrize("args, word", [
     (["solve", "--terrain", "moon"], "--terrain"),
     (["solve", "--terrain", "ramp:abc"], "--terrain"),

@@ -283,3 +283,28 @@ def test_walking_margins_are_bounds_only():
     for bad in (dict(torque_headroom=1.0), dict(torque_headroom=-0.1), dict(touchdown_speed=0.0)):
         with pytest.raises(ValueError, match=next(iter(bad))):
             GaitNLP(Flat(), nodes=SMALL, **bad)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_impact_loss_cost_gradient_fd(seed):
+    """cost_impacts=True: the strikes' kinetic-energy loss in the cost; its value is the energy
+    balance at the impact nodes (checked against M from CRBA directly) and its gradient (analytic,
+    from RNEA derivatives) matches central differences at random points."""
+    import pinocchio as pin
+    nlp = GaitNLP(Flat(), nodes=SMALL, cost_impacts=True)
+    base = GaitNLP(Flat(), nodes=SMALL)
+    x = nlp.random_guess(seed, "uniform")
+    L, imp = nlp.layout, nlp.cost.impacts
+    assert len(imp.pairs) == 2                      # heel strike, toe strike
+    X = L.node_view(x)
+    ke = 0.0
+    for pre, post in imp.pairs:
+        for g, sgn in ((pre, 1), (post, -1)):
+            M = pin.crba(nlp.robot.model, nlp.robot.model.createData(), X[g, L.sl_q])
+            M = np.triu(M) + np.triu(M, 1).T
+            ke += sgn * 0.5 * X[g, L.sl_v] @ M @ X[g, L.sl_v]
+    mgd = nlp.robot.weight * x[L.d_idx]
+    assert nlp.objective(x) == pytest.approx(base.objective(x) + ke / mgd, rel=1e-12)
+    g = nlp.gradient(x)
+    gd = jac_fd(lambda z: np.array([nlp.objective(z)]), x)[0]
+    assert np.abs(g - gd).max() < 1e-7 * max(1, np.abs(gd).max())

@@ -3,6 +3,10 @@
 ``J = sum_n sum_k c_k dt_n sum_i s_{k,i}`` (Simpson's rule, Eq. 10, on the
 power slacks of Eq. 9: ``s = |u v|`` at an optimum), and ``COT = J / (m g d)``
 with d the COM travel over the step (Eq. 11).
+
+With the setting ``cost_impacts`` (not the paper's Eq. 11; a hypothesis about
+its numbers), the kinetic energy the strikes dissipate is added to J
+(:class:`ImpactLoss`): ``COT = (J + sum_strikes dK) / (m g d)``.
 """
 from __future__ import annotations
 
@@ -11,12 +15,62 @@ import numpy as np
 from ..hermite_simpson import simpson_factors
 
 
-class CostOfTransport:
-    """Eq. 11 and its gradient. ``L`` Layout, ``weight`` m g (N)."""
+class ImpactLoss:
+    """Kinetic energy dissipated by the strikes: ``dK = sum 1/2 v-^T M(q-) v- - 1/2 v+^T M(q+) v+``
+    over every transition with a strike (pre-impact node: the domain's last; post: the next
+    domain's first), with its gradient. ``d(1/2 v^T M(q) v)/dq = 1/2 (d(M(q) w)/dq)^T v`` at
+    ``w = v``, from Pinocchio's RNEA derivatives at zero velocity and gravity (``RNEA(q, 0, w) =
+    M(q) w`` then)."""
 
-    def __init__(self, L, weight):
+    def __init__(self, L, robot, seq):
+        import pinocchio as pin
+        self.L = L
+        self.model = pin.Model(robot.model)
+        self.model.gravity.linear[:] = 0.0
+        self.data = self.model.createData()
+        self.pairs = [(L.domain_nodes[n][-1], L.domain_nodes[seq.next_domain(n)][0])
+                      for n, tr in enumerate(seq.transitions) if tr.impact]
+
+    def _node(self, x, g):
+        import pinocchio as pin
+        L = self.L
+        o = L.node_off[g]
+        q = x[o + L.sl_q.start:o + L.sl_q.stop]
+        v = x[o + L.sl_v.start:o + L.sl_v.stop]
+        M = pin.crba(self.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        dMv_dq = pin.computeRNEADerivatives(self.model, self.data, q, np.zeros_like(v), v)[0]
+        return o, v, M, dMv_dq
+
+    def value(self, x) -> float:
+        x = np.asarray(x, float)
+        out = 0.0
+        for pre, post in self.pairs:
+            for g, sign in ((pre, 1.0), (post, -1.0)):
+                _, v, M, _ = self._node(x, g)
+                out += sign * 0.5 * float(v @ M @ v)
+        return out
+
+    def gradient(self, x) -> np.ndarray:
+        x = np.asarray(x, float)
+        L = self.L
+        grad = np.zeros(L.n)
+        for pre, post in self.pairs:
+            for g, sign in ((pre, 1.0), (post, -1.0)):
+                o, v, M, dMv_dq = self._node(x, g)
+                grad[o + L.sl_v.start:o + L.sl_v.stop] += sign * (M @ v)
+                grad[o + L.sl_q.start:o + L.sl_q.stop] += sign * 0.5 * (dMv_dq.T @ v)
+        return grad
+
+
+class CostOfTransport:
+    """Eq. 11 and its gradient. ``L`` Layout, ``weight`` m g (N); ``impacts``: an
+    :class:`ImpactLoss` whose energy is added to Eq. 9's (None: Eq. 11 as the paper)."""
+
+    def __init__(self, L, weight, impacts=None):
         self.L, self.weight = L, float(weight)
         self.c = simpson_factors(L.nodes)          # (N,) Simpson factors c_k
+        self.impacts = impacts
 
     def _parts(self, x):
         L = self.L
@@ -31,7 +85,8 @@ class CostOfTransport:
 
     def value(self, x) -> float:
         x = np.asarray(x, float)
-        return self.energy(x) / (self.weight * x[self.L.d_idx])
+        extra = self.impacts.value(x) if self.impacts is not None else 0.0
+        return (self.energy(x) + extra) / (self.weight * x[self.L.d_idx])
 
     def gradient(self, x) -> np.ndarray:
         x = np.asarray(x, float)
@@ -42,5 +97,9 @@ class CostOfTransport:
         g[L.idx(L.sl_s)] = (self.c * dt / mgd)[:, None]
         for n, nodes in enumerate(L.domain_nodes):
             g[L.dt_idx[n]] = np.sum(self.c[nodes] * S[nodes]) / mgd
-        g[L.d_idx] = -float(np.sum(self.c * dt * S)) / (mgd * x[L.d_idx])
+        E = float(np.sum(self.c * dt * S))
+        if self.impacts is not None:
+            E += self.impacts.value(x)
+            g += self.impacts.gradient(x) / mgd
+        g[L.d_idx] = -E / (mgd * x[L.d_idx])
         return g

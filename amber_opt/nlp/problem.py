@@ -21,7 +21,7 @@ from ..terms import NodeTerms
 from ..terrain import as_terrain
 from .blocks import (Anchor, Collocation, ContactAcceleration, ContactDistance, ContactVelocity, Dynamics,
                      FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Transition)
-from .cost import CostOfTransport
+from .cost import CostOfTransport, ImpactLoss
 from .evaluation import Evaluator, structural_masks
 from .layout import Layout
 from .schedule import compile_schedule, impulse_points
@@ -117,7 +117,7 @@ class GaitNLP:
         impacts = {b.n: b for b in self.blocks if isinstance(b, Transition) and b.impact}
         self.evaluator = Evaluator(L, r, self.t, self.nvec, midpoints=mid, impacts=impacts,
                                    with_acceleration=self.index1)
-        self.cost = CostOfTransport(L, r.weight)
+        self.cost = CostOfTransport(L, r.weight, ImpactLoss(L, r, self.seq) if s.cost_impacts else None)
         self.simpson_factors = self.cost.c
         # variable bounds; rows: pattern and bounds of every block, stacked once
         vb = variable_bounds(L, r, self.terrain, s, self.schedule, self.seq)

@@ -114,6 +114,11 @@ class Settings:
         Bound on the normal speed of a striking point just before its impact
         (m/s): gamma_n >= -touchdown_speed at its guard node. None: only the
         paper's gamma_n <= 0 (and ``gamma_max``). A margin for walking the gait.
+    cost_impacts : bool, default False
+        Add the kinetic energy the strikes dissipate to Eq. 9's energy in the
+        cost (not the paper's Eq. 11: a hypothesis about its Table II numbers,
+        measured in benchmarks/README.md). ``GaitResult.cot`` stays Eq. 11's;
+        ``cot_variants["with_impact_losses"]`` is the optimized quantity.
     force_max : float, default 3.0
         Normal contact force bound, in body weights.
     impulse_max : float, default 50.0
@@ -157,6 +162,7 @@ class Settings:
     torque_max: float | None = None
     torque_headroom: float = 0.0
     touchdown_speed: float | None = None
+    cost_impacts: bool = False
     force_max: float = 3.0
     impulse_max: float = 50.0
     gamma_max: float = 10.0
@@ -211,7 +217,7 @@ class Settings:
             raise ValueError(f"midpoint_samples: expected an integer >= 1, got {self.midpoint_samples!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
-        for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes"):
+        for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes", "cost_impacts"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name}: expected True or False, got {getattr(self, name)!r}")
         for name in ("fixed_durations", "max_durations"):

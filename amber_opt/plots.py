@@ -60,7 +60,8 @@ def _as_sweeps(results) -> dict:
 
 def cot_histogram(results, out=None, bins: int = 25, cot_range=None, ncols: int | None = None,
                   paper_best: dict | None = None):
-    """Fig. 6: one panel per terrain, COT bins of the converged runs.
+    """Fig. 6: one panel per terrain, COT bins of the converged runs (and, for a
+    sweep made with ``simulate=N``, of those that walked, drawn on top).
 
     Parameters
     ----------
@@ -90,7 +91,14 @@ def cot_histogram(results, out=None, bins: int = 25, cot_range=None, ncols: int 
     for ax, (label, r) in zip(axes.ravel(), sweeps.items()):
         c = r.cots
         above = int(np.sum(c > cot_range[1]))
-        ax.hist(np.clip(c, cot_range[0], cot_range[1]), bins=edges, color="#3b6ea8", edgecolor="white")
+        ax.hist(np.clip(c, cot_range[0], cot_range[1]), bins=edges, color="#3b6ea8", edgecolor="white",
+                label="converged")
+        walked = None
+        if r.params.get("simulate"):  # a sweep that walked its gaits: those that walked, on top
+            walked = np.array([x["cot"] for x in r.walking])
+            ax.hist(np.clip(walked, cot_range[0], cot_range[1]), bins=edges, color="#e08a2c", edgecolor="white",
+                    label=f"walked {r.params['simulate']} steps")
+            ax.legend(fontsize=7, loc="upper left")
         failed = r.n - len(c)
         ax.set_title(f"{label}\n{len(c)}/{r.n} converged", fontsize=9)
         ax.set_xlabel("cost of transport (-)")
@@ -99,6 +107,8 @@ def cot_histogram(results, out=None, bins: int = 25, cot_range=None, ncols: int 
         lines = []
         if len(c):
             lines.append(f"best {c.min():.3f}, median {np.median(c):.3f}")
+        if walked is not None:
+            lines.append(f"{len(walked)} walked" + (f", best {walked.min():.3f}" if len(walked) else ""))
         if above:
             lines.append(f"{above} above {cot_range[1]:g} (last bin)")
         if failed:

@@ -263,3 +263,15 @@ def test_sweep_simulate_records_walking(tmp_path):
         plain.best(walking=True)
     with pytest.raises(ValueError, match="simulate"):
         sweep(Flat(), n=1, store=None, simulate=-1, **FAST)
+
+
+def test_histogram_of_a_simulated_sweep(tmp_path):
+    """Fig. 6 of a sweep made with simulate=N draws the runs that walked on top."""
+    pytest.importorskip("mujoco")
+    from amber_opt.plots import cot_histogram
+    r = sweep(Flat(), n=4, seed=0, store=tmp_path / "w", workers=2, simulate=2, **FAST)  # stored: no solve
+    fig = cot_histogram({"flat": r}, out=tmp_path / "h.png")
+    assert (tmp_path / "h.png").stat().st_size > 5000
+    ax = fig.axes[0]
+    assert any("walked 2 steps" in t.get_text() for t in ax.get_legend().get_texts())
+    assert len(ax.patches) == 2 * 25          # the converged bins and the walked bins

@@ -14,13 +14,15 @@ its Table II. Every choice, and where it comes from:
   So D1 = D2 = 19 x 0.0285 = 0.5415 s, D3 = 19 dt_3, D4 = 3 dt_4 with the
   terrain's dt_3, dt_4. The durations, not the dt, are fixed: our dt_n is
   one Hermite-Simpson interval (two node gaps), so ``dt_n = D_n / intervals_n``
-  at any node count. ``PAPER_TIMING="cap"`` caps them instead (variant).
+  at any node count. ``timing="cap"`` caps them instead (a variant: measured,
+  it ends Infeasible_Problem_Detected on flat seeds 0-3 where the fixed
+  durations converge on 3 of 4, so "fixed" is the default).
 * **min_duration = (0, 0, 0, 0)**: the fixed durations replace our default
   0.05 s minima (the stairs' D3 of 0.076-0.114 s is above them anyway).
-* **d_min** = :data:`PAPER_D_MIN`, fitted once on flat ground so that the best
-  COT of seeds 0-3 is the paper's 0.096 (the fit curve is in
-  benchmarks/README.md, "Table II under the paper preset"), then held on every
-  terrain.
+* **d_min** = :data:`PAPER_D_MIN` = 1.1 m, fitted once on flat ground: the
+  best COT of seeds 0-3 is 0.0947 there against the paper's 0.096 (0.0588 at
+  1.0 m, 0.1344 at 1.2 m; the curve is in benchmarks/README.md, "Table II
+  under the paper preset"), then held on every terrain.
 * Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
   contact rows, ...).
 

@@ -68,9 +68,10 @@ def report(rows):
     fit = [r for r in rows if r["mode"] == "fit"]
     if fit:
         print("d_min fit, flat ground, Table II durations (best / median COT of verified runs; converged, verified):")
-        for timing in sorted({r["timing"] for r in fit}):
-            for d in sorted({r["d_min"] for r in fit if r["timing"] == timing}):
-                rs = [r for r in fit if r["timing"] == timing and r["d_min"] == d]
+        for timing, extra in sorted({(r["timing"], r.get("extra", "{}")) for r in fit}):
+            print(f"  timing {timing}, over the preset: {extra}")
+            for d in sorted({r["d_min"] for r in fit if (r["timing"], r.get("extra", "{}")) == (timing, extra)}):
+                rs = [r for r in fit if (r["timing"], r.get("extra", "{}"), r["d_min"]) == (timing, extra, d)]
                 ok = [r for r in rs if r["success"]]
                 ver = [r for r in ok if r["verified"]]
                 c = [r["cot"] for r in ver]
@@ -92,7 +93,10 @@ def report(rows):
                     continue
                 ok = [r for r in rs if r["success"]]
                 ver = [r for r in ok if r["verified"]]
-                b = min(ver, key=lambda r: r["cot"]) if ver else None
+                # the best by the optimized quantity: Eq. 11, or with the impact losses under cost_impacts
+                impacts = json.loads(extra).get("cost_impacts", False)
+                b = min(ver, key=lambda r: r["cot_variants"]["with_impact_losses"] if impacts else r["cot"]) \
+                    if ver else None
                 cv = (b or {}).get("cot_variants") or {}
                 alt = (f"; positive work {cv['positive_work']:.4f}, with impact losses {cv['with_impact_losses']:.4f}"
                        if cv else "")

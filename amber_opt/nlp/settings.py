@@ -19,11 +19,12 @@ class Settings:
     d_min : float, default 1.0
         Minimum COM travel over one step (m), Eq. 8. Not given by the paper
         (the same authors used 0.5 m in their IROS 2017 gait paper). Chosen
-        from the measured curve (benchmarks/results/dmin_curve.json): at 1.0 m
-        20/20 seeds converge and the gaits resemble the paper's (best COT
-        0.063, dt [0.022, 0.073, 0.015, 1e-5] vs the paper's 0.096 and
-        [0.030, 0.030, 0.014, 1e-5]); at 0.5 m they converge as well but
-        D1 and D3 sit at their 0.05 s minimum and COT is 0.012-0.07.
+        from the measured curve (benchmarks/README.md, "Minimum COM travel"):
+        at 1.0 m the flat seeds converge as often as at 0.5 m and the gaits
+        resemble the paper's (D4 near-instantaneous, D1 and D3 of 0.15-0.4 s);
+        at 0.5 m D1 and D3 sit at their 0.05 s minimum. The COT this gives is
+        quoted in one place, benchmarks/README.md (the study's flat row).
+        ``preset="paper"`` uses 1.1 m (:mod:`amber_opt.presets`).
     pitch_range : (float, float) or None, default None
         Torso pitch bounds (rad). None: the paper's value for the terrain
         (``Terrain.default_pitch_range``): +-0.15 on flat ground and stairs,

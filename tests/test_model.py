@@ -166,3 +166,26 @@ def test_contact_acceleration_derivatives(robot, seed):
         assert_close(T.dacc_dv[c], jac_fd(lambda x: acc(q, x, a), v), what=f"dacc/dv[{c}]")
         assert_close(T.J[c], jac_fd(lambda x: acc(q, v, x), a), what=f"dacc/da[{c}]")
         assert_close(T.dvel_dq[c], jac_fd(lambda x: T2.calc(x, v, a, u, f).vel[c].copy(), q), what=f"dvel/dq[{c}]")
+
+
+def test_robot_file(tmp_path):
+    """load_robot_file: a JSON description of a URDF robot; relative URDF paths from the JSON's
+    folder; --mass wins over the file's; errors name robot and the field."""
+    import json
+    from amber_opt.model import load_robot_file
+    r = load_robot_file(ROOT / "models" / "amber3_robot.json")
+    assert r.total_mass == pytest.approx(33.4) and list(r.contact_frames) == list(amber3.CONTACT_FRAMES)
+    assert load_robot_file(ROOT / "models" / "amber3_robot.json", total_mass=30.0).total_mass == pytest.approx(30.0)
+    d = json.loads((ROOT / "models" / "amber3_robot.json").read_text())
+    bad = tmp_path / "r.json"
+    bad.write_text(json.dumps(dict(d, urdf="missing.urdf")))
+    with pytest.raises(ValueError, match="robot: urdf 'missing.urdf' not found"):
+        load_robot_file(bad)
+    bad.write_text(json.dumps({k: v for k, v in d.items() if k != "leg_swap"}))
+    with pytest.raises(ValueError, match="robot: .*lacks leg_swap"):
+        load_robot_file(bad)
+    bad.write_text(json.dumps(dict(d, colour="red")))
+    with pytest.raises(ValueError, match="unknown fields \\['colour'\\]"):
+        load_robot_file(bad)
+    with pytest.raises(ValueError, match="robot: no such file"):
+        load_robot_file(tmp_path / "nope.json")

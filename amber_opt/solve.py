@@ -321,7 +321,7 @@ def cot_variants(nlp: GaitNLP, x) -> dict:
       impacts dissipate (``impact_loss``, J: 1/2 v-^T M v- - 1/2 v+^T M v+ at
       every transition with a strike);
     * ``impact_loss`` (J) and ``energy`` (J, Eq. 9) themselves."""
-    import pinocchio as pin
+    from .nlp.cost import ImpactLoss
     L, r = nlp.layout, nlp.robot
     X = L.node_view(np.asarray(x, float))
     g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]
@@ -330,16 +330,7 @@ def cot_variants(nlp: GaitNLP, x) -> dict:
     w = simpson_factors(nlp.nodes) * np.repeat(np.asarray(x, float)[L.dt_idx], nlp.nodes)
     energy = float(np.sum(w * np.abs(P).sum(axis=1)))
     positive = float(np.sum(w * np.maximum(P, 0.0).sum(axis=1)))
-    data = r.model.createData()
-    loss = 0.0
-    for n, tr in enumerate(nlp.seq.transitions):
-        if not tr.impact:
-            continue
-        pre, post = L.domain_nodes[n][-1], L.domain_nodes[nlp.seq.next_domain(n)][0]
-        q, vm, vp = X[pre, L.sl_q], X[pre, L.sl_v], X[post, L.sl_v]
-        M = pin.crba(r.model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        loss += 0.5 * float(vm @ M @ vm - vp @ M @ vp)
+    loss = nlp.cost.impacts.value(x) if nlp.cost.impacts is not None else ImpactLoss(L, r, nlp.seq).value(x)
     mgd = r.weight * d if d > 0 else float("nan")
     return dict(eq11=float(energy / mgd), positive_work=float(positive / mgd),
                 with_impact_losses=float((energy + loss) / mgd), impact_loss=float(loss), energy=energy)

@@ -68,8 +68,16 @@ def git_commit(message):
         print(f"  (git commit failed, records kept on disk: {e.stderr.decode(errors='replace').strip()})", flush=True)
 
 
-def save_best(name, terrain, r, k):
+def resolve_run(terrain, r, rec):
+    """Run ``rec`` of sweep ``r`` solved again from its seed with the sweep's parameters (a run is
+    deterministic): (GaitResult, whether its COT reproduces the record's)."""
     from amber_opt import solve_gait
+    g = solve_gait(terrain, seed=rec["seed"], nodes=tuple(r.params["nodes"]),
+                   ipopt_options=dict(r.params["ipopt_options"]), guess=r.params["guess"], **r.params["settings"])
+    return g, bool(g.success and abs(g.cot - rec["cot"]) <= 1e-9 * max(1.0, abs(rec["cot"])))
+
+
+def save_best(name, terrain, r, k):
     best_dir = OUT / "best"
     best_dir.mkdir(parents=True, exist_ok=True)
     ranked = sorted(r.verified, key=lambda rec: rec["cot"])[:k]
@@ -77,9 +85,7 @@ def save_best(name, terrain, r, k):
         path = best_dir / f"{slug(name)}_{j}.npz"
         if path.exists():
             continue
-        g = solve_gait(terrain, seed=rec["seed"], nodes=tuple(r.params["nodes"]),
-                       ipopt_options=dict(r.params["ipopt_options"]), guess=r.params["guess"], **r.params["settings"])
-        same = g.success and abs(g.cot - rec["cot"]) <= 1e-9 * max(1.0, abs(rec["cot"]))
+        g, same = resolve_run(terrain, r, rec)
         g.save(path, extra=dict(study_record=rec, reproduced=bool(same)))
         print(f"  best {j}: run {rec['index']} seed {rec['seed']} COT {rec['cot']:.4f} "
               f"({'reproduced' if same else 'NOT reproduced: COT ' + format(g.cot, '.6g')}) -> {path.name}",

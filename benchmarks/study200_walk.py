@@ -29,15 +29,15 @@ OUT = HERE / "results" / "study200"
 
 
 def gait_of(name, terrain, r, rec):
-    from amber_opt import GaitResult, solve_gait
+    """The kept best gait of ``rec`` if there is one, else the run solved again."""
+    from amber_opt import GaitResult
     from amber_opt.study import slug
+    from study200 import resolve_run
     for path in sorted((OUT / "best").glob(f"{slug(name)}_*.npz")):
         g = GaitResult.load(path)
         if abs(g.cot - rec["cot"]) <= 1e-9 * max(1.0, rec["cot"]):
             return g, True
-    g = solve_gait(terrain, seed=rec["seed"], nodes=tuple(r.params["nodes"]),
-                   ipopt_options=dict(r.params["ipopt_options"]), guess=r.params["guess"], **r.params["settings"])
-    return g, bool(g.success and abs(g.cot - rec["cot"]) <= 1e-6 * max(1.0, rec["cot"]))
+    return resolve_run(terrain, r, rec)
 
 
 def main(argv=None):

@@ -18,9 +18,9 @@ from ..hermite_simpson import simpson_factors
 class ImpactLoss:
     """Kinetic energy dissipated by the strikes: ``dK = sum 1/2 v-^T M(q-) v- - 1/2 v+^T M(q+) v+``
     over every transition with a strike (pre-impact node: the domain's last; post: the next
-    domain's first), with its gradient. ``d(1/2 v^T M(q) v)/dq = 1/2 (d(M(q) w)/dq)^T v`` at
-    ``w = v``, from Pinocchio's RNEA derivatives at zero velocity and gravity (``RNEA(q, 0, w) =
-    M(q) w`` then)."""
+    domain's first), with its gradient. One Pinocchio call per node: the RNEA derivatives at zero
+    velocity and gravity, where ``RNEA(q, 0, w) = M(q) w``, give ``d(M(q) w)/dq`` and ``M(q)``
+    (``dtau/da``), and ``d(1/2 v^T M(q) v)/dq = 1/2 (d(M(q) w)/dq)^T v`` at ``w = v``."""
 
     def __init__(self, L, robot, seq):
         import pinocchio as pin
@@ -31,36 +31,28 @@ class ImpactLoss:
         self.pairs = [(L.domain_nodes[n][-1], L.domain_nodes[seq.next_domain(n)][0])
                       for n, tr in enumerate(seq.transitions) if tr.impact]
 
-    def _node(self, x, g):
+    def value_and_gradient(self, x, gradient: bool = True):
+        """(dK in J, d dK / dx (n,) or None)."""
         import pinocchio as pin
         L = self.L
-        o = L.node_off[g]
-        q = x[o + L.sl_q.start:o + L.sl_q.stop]
-        v = x[o + L.sl_v.start:o + L.sl_v.stop]
-        M = pin.crba(self.model, self.data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        dMv_dq = pin.computeRNEADerivatives(self.model, self.data, q, np.zeros_like(v), v)[0]
-        return o, v, M, dMv_dq
+        x = np.asarray(x, float)
+        out, grad = 0.0, (np.zeros(L.n) if gradient else None)
+        for pre, post in self.pairs:
+            for g, sign in ((pre, 1.0), (post, -1.0)):
+                o = L.node_off[g]
+                sq, sv = slice(o + L.sl_q.start, o + L.sl_q.stop), slice(o + L.sl_v.start, o + L.sl_v.stop)
+                v = x[sv]
+                dMv_dq, _, M = pin.computeRNEADerivatives(self.model, self.data, x[sq], np.zeros_like(v), v)
+                M = np.triu(M) + np.triu(M, 1).T
+                Mv = M @ v
+                out += sign * 0.5 * float(v @ Mv)
+                if gradient:
+                    grad[sv] += sign * Mv
+                    grad[sq] += sign * 0.5 * (dMv_dq.T @ v)
+        return out, grad
 
     def value(self, x) -> float:
-        x = np.asarray(x, float)
-        out = 0.0
-        for pre, post in self.pairs:
-            for g, sign in ((pre, 1.0), (post, -1.0)):
-                _, v, M, _ = self._node(x, g)
-                out += sign * 0.5 * float(v @ M @ v)
-        return out
-
-    def gradient(self, x) -> np.ndarray:
-        x = np.asarray(x, float)
-        L = self.L
-        grad = np.zeros(L.n)
-        for pre, post in self.pairs:
-            for g, sign in ((pre, 1.0), (post, -1.0)):
-                o, v, M, dMv_dq = self._node(x, g)
-                grad[o + L.sl_v.start:o + L.sl_v.stop] += sign * (M @ v)
-                grad[o + L.sl_q.start:o + L.sl_q.stop] += sign * 0.5 * (dMv_dq.T @ v)
-        return grad
+        return self.value_and_gradient(x, gradient=False)[0]
 
 
 class CostOfTransport:
@@ -99,7 +91,8 @@ class CostOfTransport:
             g[L.dt_idx[n]] = np.sum(self.c[nodes] * S[nodes]) / mgd
         E = float(np.sum(self.c * dt * S))
         if self.impacts is not None:
-            E += self.impacts.value(x)
-            g += self.impacts.gradient(x) / mgd
+            dK, dK_dx = self.impacts.value_and_gradient(x)
+            E += dK
+            g += dK_dx / mgd
         g[L.d_idx] = -E / (mgd * x[L.d_idx])
         return g

@@ -285,6 +285,22 @@ def test_walking_margins_are_bounds_only():
             GaitNLP(Flat(), nodes=SMALL, **bad)
 
 
+def test_hip_speed_min_bounds_the_hip_speed_only():
+    """hip_speed_min raises the lower bound of the hip's vx at every node and nothing else;
+    a value outside (-base_speed, base_speed) is refused, naming the field."""
+    base = GaitNLP(Flat(), nodes=SMALL)
+    m = GaitNLP(Flat(), nodes=SMALL, hip_speed_min=0.2)
+    L = base.layout
+    vx = L.idx(L.sl_v)[:, 0]
+    assert np.all(m.lb[vx] == 0.2) and np.all(base.lb[vx] == -base.settings.base_speed)
+    other = np.ones(L.n, bool); other[vx] = False
+    assert np.array_equal(m.lb[other], base.lb[other]) and np.array_equal(m.ub, base.ub)
+    assert m.m == base.m
+    for bad in (3.0, -3.0, float("nan"), True):
+        with pytest.raises(ValueError, match="hip_speed_min"):
+            GaitNLP(Flat(), nodes=SMALL, hip_speed_min=bad)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_impact_loss_cost_gradient_fd(seed):
     """cost_impacts=True: the strikes' kinetic-energy loss in the cost; its value is the energy

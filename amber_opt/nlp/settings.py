@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 TRANSCRIPTIONS = ("endpoint", "literal", "index1")
@@ -115,6 +116,11 @@ class Settings:
         Bound on the normal speed of a striking point just before its impact
         (m/s): gamma_n >= -touchdown_speed at its guard node. None: only the
         paper's gamma_n <= 0 (and ``gamma_max``). A margin for walking the gait.
+    hip_speed_min : float or None, default None
+        Lower bound on the hip's forward speed vx at every node (m/s): the hip
+        never stops or steps back, so its progress is a valid phase for a
+        controller that follows it. None: only ``base_speed``. A margin for
+        walking the gait, not in the paper (measured in benchmarks/README.md).
     cost_impacts : bool, default False
         Add the kinetic energy the strikes dissipate to Eq. 9's energy in the
         cost (not the paper's Eq. 11: a hypothesis about its Table II numbers,
@@ -163,6 +169,7 @@ class Settings:
     torque_max: float | None = None
     torque_headroom: float = 0.0
     touchdown_speed: float | None = None
+    hip_speed_min: float | None = None
     cost_impacts: bool = False
     force_max: float = 3.0
     impulse_max: float = 50.0
@@ -237,6 +244,11 @@ class Settings:
         v = self.touchdown_speed
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0):
             raise ValueError(f"touchdown_speed: expected a speed > 0 (m/s) or None, got {v!r}")
+        v = self.hip_speed_min
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                              or not -self.base_speed < v < self.base_speed):
+            raise ValueError(f"hip_speed_min: expected a speed in (-base_speed, base_speed) = "
+                             f"({-self.base_speed:g}, {self.base_speed:g}) m/s or None, got {v!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

@@ -53,6 +53,8 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     vmax[0] = vmax[1] = s.base_speed
     vmax[2] = s.pitch_rate
     lb[idx(L.sl_v)], ub[idx(L.sl_v)] = -vmax, vmax
+    if s.hip_speed_min is not None:  # a margin: the hip keeps moving forward (its progress a phase)
+        lb[idx(L.sl_v)[:, 0]] = s.hip_speed_min
     lb[idx(L.sl_a)], ub[idx(L.sl_a)] = -s.accel_max, s.accel_max
     # --- torques and power slacks (Eqs. 9-11: s <= |u| |v| at the bounds)
     umax = r.torque_limit if s.torque_max is None else np.full(r.nu, s.torque_max)

@@ -310,8 +310,10 @@ def _common(p, nodes_default="21,21,21,5"):
 
 
 def _preset_option(p):
-    p.add_argument("--preset", default=None, choices=["paper"],
+    from .presets import PRESETS
+    p.add_argument("--preset", default=None, choices=list(PRESETS),
                    help="named settings for the terrain (paper: Table II's domain durations and the fitted d_min; "
+                        "walk: margins for walking the gait, a toe roll of at most 0.3 s; "
                         "see amber_opt.presets); --set wins over it (default: none)")
 
 

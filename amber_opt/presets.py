@@ -28,6 +28,18 @@ its Table II. Every choice, and where it comes from:
 
 Only the seven Table II terrains have a "paper" timing; another terrain is
 refused with an error naming it.
+
+``"walk"``: margins for walking the gait in simulation (the walking issue),
+on any terrain. Not the paper's. Every choice, and where it comes from:
+
+* **The toe roll (D2, single support on the stance toe) lasts at most**
+  :data:`WALK_TOE_ROLL_MAX` = 0.3 s (``max_durations``). The COT-optimal
+  ascents roll on the toe for 0.7-1.2 s, where the robot is an inverted
+  pendulum on a point that no joint torque can push, and the hip slows to a
+  stop or steps back in the plan itself; in simulation they stall there and
+  fall back down the slope. The figures (Ramp(0.2), Stairs(0.08), flat, with
+  and without the cap) are in benchmarks/README.md, "Gaits that walk".
+* Everything else: our defaults.
 """
 from __future__ import annotations
 
@@ -40,7 +52,12 @@ PAPER_D_MIN = 1.1
 #: "fixed" (durations fixed) or "cap" (durations at most the paper's)
 PAPER_TIMING = "fixed"
 
-PRESETS = ("paper",)
+#: longest toe roll (D2, s) of the "walk" preset
+WALK_TOE_ROLL_MAX = 0.3
+#: index of the toe-roll domain in the contact sequence (Fig. 2: D1 flat foot, D2 toe roll, ...)
+TOE_ROLL_DOMAIN = 1
+
+PRESETS = ("paper", "walk")
 
 
 def paper_durations(name: str) -> tuple:
@@ -70,6 +87,10 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
         return {}
     if preset not in PRESETS:
         raise ValueError(f"preset: expected one of {PRESETS} or None, got {preset!r}")
+    if preset == "walk":
+        caps = [None] * 4
+        caps[TOE_ROLL_DOMAIN] = WALK_TOE_ROLL_MAX
+        return {"max_durations": tuple(caps)}
     name = table2_name(terrain)
     if name is None:
         raise ValueError(f"preset: 'paper' has Table II timing for the paper's seven terrains only, "

@@ -192,10 +192,11 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         On a terrain with a planar stand-in (``terrain.softened()``: stairs'
         mean slope) and no ``initial_guess``, solve the stand-in first and
         warm-start the terrain from it (a first stage; see ``stages``).
-    preset : {"paper"} or None
+    preset : {"paper", "walk"} or None
         A named set of settings for the terrain (:mod:`amber_opt.presets`:
         ``"paper"``, Table II's domain durations and a d_min fitted to its flat
-        COT); explicit ``settings`` win over it.
+        COT; ``"walk"``, margins for walking the gait); explicit ``settings``
+        win over it.
     **settings
         NLP settings (:class:`amber_opt.nlp.Settings`).
 

@@ -336,7 +336,7 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
         in its worker; the record says whether it walked (``walks``), how far
         (``sim_steps``), why it stopped (``sim_reason``) and the largest share
         of time a joint spent at its torque limit. Needs ``mujoco``.
-    preset : {"paper"} or None
+    preset : {"paper", "walk"} or None
         A named set of settings for the terrain (:mod:`amber_opt.presets`),
         resolved here; explicit settings win. The store records the resolved
         settings and the preset's name.

@@ -1,11 +1,13 @@
 """Gaits that walk: flat seeds solved with and without margins, each converged gait simulated.
 
     python benchmarks/walking.py --seeds 20 [--first-seed 0] [--workers 1] [--set torque_headroom=0.2 ...]
-        [--terrain flat] [--steps 20] [--robust] [--tag NAME] [--cache DIR]
+        [--preset walk] [--terrain flat] [--steps 20] [--robust] [--controller pin_actual=True ...]
+        [--tag NAME] [--cache DIR]
 
-For every seed: ``solve_gait(terrain, seed=s, **settings)`` (paper nodes), then
+For every seed: ``solve_gait(terrain, seed=s, preset=P, **settings)`` (paper nodes), then
 ``walk_test(gait, steps, robust)`` (amber_opt.sim.validate: ``steps`` steps in
-MuJoCo with the default OutputController; with --robust also pushes of +-5 N s
+MuJoCo with the default OutputController, or one with --controller's
+arguments; with --robust also pushes of +-5 N s
 and torso mass +-10 %, 10 steps each). The solved gaits are cached in --cache
 (default /tmp/amber_opt_walking/<tag>, outside the repository) so a second
 pass only simulates. One JSON line per seed in results/walking_<tag>.jsonl:
@@ -27,7 +29,7 @@ from _common import header, parse_kv, single_thread_env  # noqa: E402
 HERE = Path(__file__).resolve().parent
 
 
-def run_one(seed, terrain, settings, steps, robust, cache):
+def run_one(seed, terrain, settings, steps, robust, cache, preset=None, controller=None):
     single_thread_env()
     import numpy as np
 
@@ -38,14 +40,16 @@ def run_one(seed, terrain, settings, steps, robust, cache):
     if path.exists():
         g = GaitResult.load(path)
     else:
-        g = solve_gait(parse_terrain(terrain), seed=seed, **settings)
+        g = solve_gait(parse_terrain(terrain), seed=seed, preset=preset, **settings)
         g.save(path)
     row = dict(seed=seed, status=g.status, success=bool(g.success), cot=float(g.cot), iterations=int(g.iterations),
                solve_time=float(g.solve_time), durations=[float(d) for d in g.durations],
                umax=np.abs(g.u).max(axis=0).round(2).tolist())
     if g.success:
         t0 = time.time()
-        rep = walk_test(g, steps=steps, robust=robust)
+        from amber_opt.sim import OutputController
+        rep = walk_test(g, steps=steps, robust=robust,
+                        controller=OutputController(**controller) if controller else None)
         row.update(rep.as_record(), sim_wall=time.time() - t0)
     return row
 
@@ -57,6 +61,8 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--terrain", default="flat")
     p.add_argument("--set", nargs="*", default=[], help="NLP settings key=value")
+    p.add_argument("--preset", default=None, help="a named preset (amber_opt.presets), e.g. walk")
+    p.add_argument("--controller", nargs="*", default=[], help="OutputController arguments key=value")
     p.add_argument("--steps", type=int, default=20)
     p.add_argument("--robust", action="store_true", help="also pushes of +-5 N s and torso mass +-10 %%")
     p.add_argument("--tag", default="default")
@@ -65,17 +71,20 @@ def main(argv=None):
     single_thread_env()
     print(header(), flush=True)
     settings = parse_kv(a.set)
+    ctrl = parse_kv(a.controller)
     cache = Path(a.cache or f"/tmp/amber_opt_walking/{a.tag}")
     cache.mkdir(parents=True, exist_ok=True)
-    print(f"terrain {a.terrain}, settings {settings}, steps {a.steps}, robust {a.robust}, cache {cache}", flush=True)
+    print(f"terrain {a.terrain}, preset {a.preset}, settings {settings}, controller {ctrl}, steps {a.steps}, "
+          f"robust {a.robust}, cache {cache}", flush=True)
     out = HERE / "results" / f"walking_{a.tag}.jsonl"
     rows = []
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     with ProcessPoolExecutor(a.workers) as ex:
-        futs = [ex.submit(run_one, s, a.terrain, settings, a.steps, a.robust, str(cache)) for s in seeds]
+        futs = [ex.submit(run_one, s, a.terrain, settings, a.steps, a.robust, str(cache), a.preset, ctrl)
+                for s in seeds]
         for f in as_completed(futs):
             r = f.result()
-            r.update(tag=a.tag, terrain=a.terrain, settings=settings)
+            r.update(tag=a.tag, terrain=a.terrain, settings=settings, preset=a.preset, controller=ctrl)
             rows.append(r)
             with out.open("a") as fh:
                 fh.write(json.dumps(r) + "\n")

@@ -83,6 +83,18 @@ def test_table2_small(tmp_path):
     assert (tmp_path / "fig6.png").exists()
 
 
+def test_solve_walk_preset_records_its_cap(tmp_path):
+    """solve --preset walk: the gait's settings carry the toe-roll cap (a short solve; its status is not the point)."""
+    from amber_opt import GaitResult
+    from amber_opt.presets import WALK_TOE_ROLL_MAX
+    out = tmp_path / "g.npz"
+    r = run("solve", "--preset", "walk", "--nodes", "5,5,5,3", "--ipopt", "max_iter=5", "--out", str(out))
+    assert r.returncode in (0, 1) and out.exists(), r.stdout + r.stderr
+    g = GaitResult.load(out)
+    assert list(g.settings["max_durations"]) == [None, WALK_TOE_ROLL_MAX, None, None]
+    assert g.stats["preset"] == "walk"
+
+
 def test_table2_preset_and_simulate(tmp_path):
     """table2 --preset paper --simulate N: stores under the preset, rows among walking gaits, a walked column."""
     r = run("table2", "--seeds", "1", "--terrains", "flat", "--nodes", "5,5,5,3", "--store", str(tmp_path / "t2p"),

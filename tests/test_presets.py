@@ -52,3 +52,20 @@ def test_solve_with_the_paper_preset_keeps_its_durations():
     g = solve_gait(Flat(), seed=0, nodes=SMALL, preset="paper", ipopt_options=dict(max_iter=60))
     assert np.allclose(g.durations, paper_durations("flat"), rtol=1e-9)
     assert g.settings["d_min"] == PAPER_D_MIN and g.stats["preset"] == "paper"
+
+
+def test_walk_preset_caps_the_toe_roll_only():
+    """preset "walk": on any terrain, D2 (the toe roll) at most WALK_TOE_ROLL_MAX, nothing else;
+    the NLP bounds that domain's dt only, and explicit settings win."""
+    from amber_opt.presets import TOE_ROLL_DOMAIN, WALK_TOE_ROLL_MAX
+    s = resolve_preset("walk", Ramp(0.05))   # not a Table II terrain: fine for "walk"
+    assert s == {"max_durations": (None, WALK_TOE_ROLL_MAX, None, None)} and TOE_ROLL_DOMAIN == 1
+    base = GaitNLP(Flat(), nodes=SMALL)
+    nlp = GaitNLP(Flat(), nodes=SMALL, **resolve_preset("walk", Flat()))
+    L = base.layout
+    dt = np.array(L.dt_idx)
+    intervals = [(k - 1) // 2 for k in SMALL]
+    assert nlp.ub[dt[1]] == pytest.approx(WALK_TOE_ROLL_MAX / intervals[1])
+    other = np.ones(L.n, bool); other[dt[1]] = False
+    assert np.array_equal(nlp.ub[other], base.ub[other]) and np.array_equal(nlp.lb, base.lb)
+    assert apply_preset("walk", Flat(), dict(max_durations=None))["max_durations"] is None

@@ -285,6 +285,24 @@ def test_walking_margins_are_bounds_only():
             GaitNLP(Flat(), nodes=SMALL, **bad)
 
 
+def test_normal_force_min_bounds_active_normal_forces_only():
+    """normal_force_min raises lambda_n's lower bound at active points (a share of m g) and
+    nothing else: inactive and guard points keep lambda = 0, tangential parts keep theirs."""
+    base = GaitNLP(Flat(), nodes=SMALL)
+    m = GaitNLP(Flat(), nodes=SMALL, normal_force_min=0.1)
+    L = base.layout
+    lam = L.idx(L.sl_lam).reshape(L.N, L.nc, 3)
+    act = base.modes == "active"
+    assert act.sum() > 0
+    assert np.allclose(m.lb[lam[act][:, 0]], 0.1 * base.robot.weight)
+    assert np.all(m.ub[lam[~act]] == 0.0) and np.all(m.lb[lam[~act]] == 0.0)
+    other = np.ones(L.n, bool); other[lam[act][:, 0]] = False
+    assert np.array_equal(m.lb[other], base.lb[other]) and np.array_equal(m.ub, base.ub)
+    for bad in (-0.1, 0.5, True):
+        with pytest.raises(ValueError, match="normal_force_min"):
+            GaitNLP(Flat(), nodes=SMALL, normal_force_min=bad)
+
+
 def test_hip_speed_min_bounds_the_hip_speed_only():
     """hip_speed_min raises the lower bound of the hip's vx at every node and nothing else;
     a value outside (-base_speed, base_speed) is refused, naming the field."""

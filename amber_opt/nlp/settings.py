@@ -121,6 +121,12 @@ class Settings:
         never stops or steps back, so its progress is a valid phase for a
         controller that follows it. None: only ``base_speed``. A margin for
         walking the gait, not in the paper (measured in benchmarks/README.md).
+    normal_force_min : float, default 0.0
+        Lower bound on the normal force of every active contact point, as a
+        share of the body weight (Eq. 13's lambda_n >= 0 becomes lambda_n >=
+        normal_force_min m g): on a flat foot, heel and toe both carry load, so
+        the centre of pressure stays inside the foot and the ankle keeps
+        authority over the body. A margin for walking the gait, not in the paper.
     cost_impacts : bool, default False
         Add the kinetic energy the strikes dissipate to Eq. 9's energy in the
         cost (not the paper's Eq. 11: a hypothesis about its Table II numbers,
@@ -170,6 +176,7 @@ class Settings:
     torque_headroom: float = 0.0
     touchdown_speed: float | None = None
     hip_speed_min: float | None = None
+    normal_force_min: float = 0.0
     cost_impacts: bool = False
     force_max: float = 3.0
     impulse_max: float = 50.0
@@ -244,6 +251,9 @@ class Settings:
         v = self.touchdown_speed
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0):
             raise ValueError(f"touchdown_speed: expected a speed > 0 (m/s) or None, got {v!r}")
+        v = self.normal_force_min
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < 0.5:
+            raise ValueError(f"normal_force_min: expected a share of the body weight in [0, 0.5), got {v!r}")
         v = self.hip_speed_min
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
                               or not -self.base_speed < v < self.base_speed):

@@ -68,6 +68,8 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     lb[lam] = 0.0
     ub[lam] = 0.0
     ub[lam[act]] = [fmax, s.mu * fmax, s.mu * fmax]
+    if s.normal_force_min > 0:  # a margin: every active point carries load (the centre of pressure inside)
+        lb[lam[act][:, 0]] = s.normal_force_min * r.weight
     # --- contact-velocity slacks gamma (Eqs. 13-15): 0 where the velocity row
     # is imposed, gamma_n <= 0 at a guard, +-gamma_max where free
     gam = idx(L.sl_gam).reshape(L.N, L.nc, 2)

@@ -303,6 +303,31 @@ def test_normal_force_min_bounds_active_normal_forces_only():
             GaitNLP(Flat(), nodes=SMALL, normal_force_min=bad)
 
 
+def test_swing_clearance_bounds_the_mid_swing_distance_rows_only():
+    """swing_clearance raises the lower bound of the distance rows of the swinging foot's points
+    (their foot has no active point) in the middle third of the swing, and no other bound."""
+    from amber_opt.nlp.schedule import swing_middle
+    base = GaitNLP(Flat(), nodes=SMALL)
+    m = GaitNLP(Flat(), nodes=SMALL, swing_clearance=0.03)
+    mid = m.schedule.swing_mid
+    assert mid.any() and not np.any(mid & (m.modes != "inactive"))
+    r = m.robot
+    for c in range(r.nc):  # every marked node: no point of that foot is active
+        foot = [k for k in range(r.nc) if r.contact_body[k] == r.contact_body[c]]
+        assert not np.any(m.modes[mid[:, c]][:, foot] == "active")
+    a, z = m.row_offsets["contact_distance"]
+    cl_m, cl_b = m.bounds_all()[0], base.bounds_all()[0]
+    changed = np.nonzero(cl_m != cl_b)[0]
+    assert np.all((changed >= a) & (changed < z)) and np.all(cl_m[changed] == 0.03)
+    assert len(changed) == mid.sum()
+    # a run of 9 free nodes (global 2-10): its middle third is global nodes 5-7
+    modes = np.array([["active"]] * 2 + [["inactive"]] * 9 + [["active"]] * 2, dtype=object)
+    assert np.nonzero(swing_middle(modes, (0,))[:, 0])[0].tolist() == [5, 6, 7]
+    for bad in (-0.01, 0.3, True):
+        with pytest.raises(ValueError, match="swing_clearance"):
+            GaitNLP(Flat(), nodes=SMALL, swing_clearance=bad)
+
+
 def test_hip_speed_min_bounds_the_hip_speed_only():
     """hip_speed_min raises the lower bound of the hip's vx at every node and nothing else;
     a value outside (-base_speed, base_speed) is refused, naming the field."""

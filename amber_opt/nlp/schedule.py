@@ -74,6 +74,9 @@ class ContactSchedule:
     impulse_points : tuple of tuple of int
         Per transition: contact indices taking an impulse, labelled as before it.
     transcription : str
+    swing_mid : (N, nc) bool
+        The middle third (by nodes) of every run of nodes in which the point's
+        foot has no active point: where ``swing_clearance`` applies.
     """
 
     modes: np.ndarray
@@ -82,6 +85,7 @@ class ContactSchedule:
     free_t_first: frozenset
     impulse_points: tuple
     transcription: str
+    swing_mid: np.ndarray = None
 
     @property
     def active(self) -> np.ndarray:
@@ -170,7 +174,29 @@ def compile_schedule(seq: ContactSequence, contact_frames, contact_body, contact
     return ContactSchedule(modes=modes, imposed=imposed, flat_second=flat_second,
                            free_t_first=frozenset(free_t_first),
                            impulse_points=impulse_points(seq, list(contact_frames), contact_perm),
-                           transcription=transcription)
+                           transcription=transcription, swing_mid=swing_middle(modes, contact_body))
+
+
+def swing_middle(modes: np.ndarray, contact_body) -> np.ndarray:
+    """(N, nc) bool: the middle third of each run of nodes where a foot has no active point."""
+    N, nc = modes.shape
+    out = np.zeros((N, nc), bool)
+    for body in dict.fromkeys(contact_body):
+        pts = [c for c in range(nc) if contact_body[c] == body]
+        free = ~np.any(modes[:, pts] == ACTIVE, axis=1)
+        k = 0
+        while k < N:
+            if not free[k]:
+                k += 1
+                continue
+            end = k
+            while end < N and free[end]:
+                end += 1
+            n = end - k
+            lo, hi = k + n // 3, end - n // 3
+            out[lo:hi, pts] = modes[lo:hi, pts] == INACTIVE
+            k = end
+    return out
 
 
 __all__ = ["ContactSchedule", "compile_schedule", "impulse_points", "ACTIVE", "INACTIVE", "GUARD"]

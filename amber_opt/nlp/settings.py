@@ -121,6 +121,11 @@ class Settings:
         never stops or steps back, so its progress is a valid phase for a
         controller that follows it. None: only ``base_speed``. A margin for
         walking the gait, not in the paper (measured in benchmarks/README.md).
+    swing_clearance : float, default 0.0
+        Least terrain distance (m) of the swinging foot's points in the middle
+        third (by nodes) of its swing, the nodes at which that foot has no
+        active point (Eq. 16's Phi >= 0 becomes Phi >= swing_clearance there).
+        A margin for walking the gait (a scuff), not in the paper.
     normal_force_min : float, default 0.0
         Lower bound on the normal force of every active contact point, as a
         share of the body weight (Eq. 13's lambda_n >= 0 becomes lambda_n >=
@@ -177,6 +182,7 @@ class Settings:
     touchdown_speed: float | None = None
     hip_speed_min: float | None = None
     normal_force_min: float = 0.0
+    swing_clearance: float = 0.0
     cost_impacts: bool = False
     force_max: float = 3.0
     impulse_max: float = 50.0
@@ -251,6 +257,9 @@ class Settings:
         v = self.touchdown_speed
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0):
             raise ValueError(f"touchdown_speed: expected a speed > 0 (m/s) or None, got {v!r}")
+        v = self.swing_clearance
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < 0.3:
+            raise ValueError(f"swing_clearance: expected a height in [0, 0.3) m, got {v!r}")
         v = self.normal_force_min
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < 0.5:
             raise ValueError(f"normal_force_min: expected a share of the body weight in [0, 0.5), got {v!r}")

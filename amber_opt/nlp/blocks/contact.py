@@ -75,6 +75,8 @@ class ContactDistance(Block):
         ``+-band_position`` (index1)."""
         lo = np.zeros(sched.modes.shape)
         hi = np.where(sched.modes == INACTIVE, INF, 0.0)
+        if settings.swing_clearance > 0:  # a margin: the swinging foot well above the surface mid-swing
+            lo[sched.swing_mid] = settings.swing_clearance
         act = sched.active
         if sched.transcription == "index1":
             bp = settings.band_position

@@ -118,7 +118,11 @@ def format_table2(res: dict) -> str:
         pc = "-" if row["paper_cot"] is None else f"{row['paper_cot']:.3f}"
         pt = "-" if row["paper_step_time"] is None else f"{row['paper_step_time']:.2f}"
         if row["cot_min"] is None:
-            lines.append(f"{row['terrain']:<16} | none converged    | {pc} | - / {pt} | - | - | 0/{row['runs']} | 0")
+            why = ("none converged" if not row["converged"] else
+                   "none walked" if walk and row["verified"] != 0 else "none verified")
+            ver = "-" if row["verified"] is None else row["verified"]
+            lines.append(f"{row['terrain']:<16} | {why:<17} | {pc} | - / {pt} | - | - | "
+                         f"{row['converged']}/{row['runs']} | {ver}" + (f" | {row['walked']}" if walk else ""))
             continue
         dt = ", ".join(f"{d:.3g}" for d in row["dt"])
         lines.append(f"{row['terrain']:<16} | {row['cot_min']:.3f} ({row['cot_median']:.3f})     | {pc} | "

@@ -275,3 +275,19 @@ def test_histogram_of_a_simulated_sweep(tmp_path):
     ax = fig.axes[0]
     assert any("walked 2 steps" in t.get_text() for t in ax.get_legend().get_texts())
     assert len(ax.patches) == 2 * 25          # the converged bins and the walked bins
+
+
+def test_table2_row_without_a_gait_says_why():
+    """format_table2: a terrain whose pool is empty says whether none converged, verified or walked,
+    and keeps its real counts."""
+    from amber_opt.study import format_table2
+    base = dict(terrain="stairs:0.08,0.5", runs=4, paper_cot=0.357, paper_step_time=1.16, cot_min=None)
+    rows = [dict(base, converged=2, verified=1, walked=0), dict(base, converged=2, verified=0, walked=0),
+            dict(base, converged=0, verified=0, walked=0)]
+    text = format_table2(dict(simulate=20, rows=rows, trends=[]))
+    lines = [ln for ln in text.splitlines() if ln.startswith("stairs")]
+    assert "none walked" in lines[0] and "| 2/4 | 1 | 0" in lines[0]
+    assert "none verified" in lines[1] and "| 2/4 | 0 | 0" in lines[1]
+    assert "none converged" in lines[2] and "| 0/4 | 0 | 0" in lines[2]
+    plain = format_table2(dict(simulate=0, rows=[dict(base, converged=3, verified=0, walked=None)], trends=[]))
+    assert "none verified" in plain and "| 3/4 | 0" in plain and "walked" not in plain

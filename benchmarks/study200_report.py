@@ -99,6 +99,7 @@ def main(argv=None):
         wall = sum(c["wall"] for c in chunks if c["terrain"] == name)
         workers = sorted({c["workers"] for c in chunks if c["terrain"] == name})
         wk = "/".join(str(w) for w in workers) + (" worker" if workers == [1] else " workers")
+        wall_cell = f"{wall / 60:.0f} min ({wk})" if workers else "- (no chunk recorded yet)"
         med_t = float(np.median([x["solve_time"] for x in r.records if x["solve_time"] == x["solve_time"]]))
         cots = np.array([x["cot"] for x in ver])
         best = min(ver, key=lambda x: x["cot"]) if ver else None
@@ -110,7 +111,7 @@ def main(argv=None):
                 fails[f] = fails.get(f, 0) + 1
         if fails:
             share += " fails: " + ", ".join(f"{k} {v}" for k, v in sorted(fails.items()))
-        md.append(f"| {name} | {r.n} | {len(ok)} | {share} | {st} | {wall / 60:.0f} min ({wk}) | {med_t:.1f} s | "
+        md.append(f"| {name} | {r.n} | {len(ok)} | {share} | {st} | {wall_cell} | {med_t:.1f} s | "
                   + (f"{cots.min():.4f} / {np.median(cots):.4f} / {cots.max():.4f}" if len(cots) else "-")
                   + f" | {PAPER[name][0]:.3f} |")
         rows.append(dict(terrain=name, cot_min=None if best is None else best["cot"],

@@ -88,6 +88,9 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
     if preset not in PRESETS:
         raise ValueError(f"preset: expected one of {PRESETS} or None, got {preset!r}")
     if preset == "walk":
+        if timing is not None or d_min is not None:
+            raise ValueError(f"preset: 'walk' takes no timing or d_min (those are the 'paper' preset's), "
+                             f"got timing={timing!r}, d_min={d_min!r}")
         caps = [None] * 4
         caps[TOE_ROLL_DOMAIN] = WALK_TOE_ROLL_MAX
         return {"max_durations": tuple(caps)}

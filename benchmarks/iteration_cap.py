@@ -8,6 +8,9 @@ turn into recorded failures, and the share of the terrain's summed solve time
 that would remain. A run above the cap is charged cap / iterations of its
 time (the time per iteration of a run is about constant). The study ran with
 max_iter = 1000: its capped runs are the ``Maximum_Iterations_Exceeded`` ones.
+On stairs a run's iterations add up its softened stage and its final solve,
+each capped on its own, so there the table applies the cap to the sum: an
+approximation.
 """
 from __future__ import annotations
 
@@ -56,7 +59,8 @@ def main(argv=None):
     p.add_argument("--caps", type=int, nargs="*", default=[400, 500, 600, 800])
     p.add_argument("--out", default=str(HERE / "results" / "iteration_cap.txt"))
     a = p.parse_args(argv)
-    text = header() + "\n\n" + table(a.caps) + "\n"
+    text = (header() + "\n\n" + table(a.caps) + "\n\n(stairs: iterations and the cap over both stages summed, "
+            "an approximation; see the docstring)\n")
     print(text)
     Path(a.out).write_text(text)
 

@@ -69,3 +69,5 @@ def test_walk_preset_caps_the_toe_roll_only():
     other = np.ones(L.n, bool); other[dt[1]] = False
     assert np.array_equal(nlp.ub[other], base.ub[other]) and np.array_equal(nlp.lb, base.lb)
     assert apply_preset("walk", Flat(), dict(max_durations=None))["max_durations"] is None
+    with pytest.raises(ValueError, match="timing or d_min"):
+        resolve_preset("walk", Flat(), timing="cap")

@@ -85,7 +85,7 @@ class ContactSchedule:
     free_t_first: frozenset
     impulse_points: tuple
     transcription: str
-    swing_mid: np.ndarray = None
+    swing_mid: np.ndarray
 
     @property
     def active(self) -> np.ndarray:

@@ -21,9 +21,13 @@ Table II, the paper's statements, how many guesses a user needs, local
 optima) is ``benchmarks/study200_report.py``.
 
 Version pin: a store records the package version it was made with, and a
-sweep refuses to resume it under another (``StoreMismatch``). The study's
-stores are version 0.5.0 (commit 3de8562); to resume them after a version
-change, run this script from that commit's tree, writing into the checkout::
+sweep refuses to resume it under another (``StoreMismatch``). The flat and
+ramp stores are version 0.5.0 (commit 3de8562); the two stairs stores are
+version 0.7.0, whose stairs default of 9 between-node samples (5 in 0.5.0)
+fixes the swing heel's dip at stair edges (the planar terrains' NLP is the
+same in both). The 0.5.0 stairs -0.1 runs that showed the defect are kept in
+``results/study200_v050_stairs/``. To resume a store after a version change,
+run this script from that version's tree, writing into the checkout::
 
     mkdir -p /tmp/tree05 && git archive 3de8562 | tar xf - -C /tmp/tree05 && cd /tmp/tree05 && \
     PYTHONPATH=. python benchmarks/study200.py --git-commit --out /path/to/checkout/benchmarks/results/study200

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from amber_opt import Flat, GaitNLP, Ramp
+from amber_opt import Flat, GaitNLP, Ramp, Stairs
 from amber_opt.hybrid import ACTIVE, GUARD, INACTIVE, forefoot_walking
 from fd import FD_TOL, jac_fd, step
 
@@ -208,6 +208,21 @@ def test_bad_settings():
         GaitNLP(Flat(), nodes=SMALL, transcription="magic")
     with pytest.raises(TypeError, match="terrain"):
         GaitNLP("flat", nodes=SMALL)
+
+
+def test_midpoint_samples_default_per_terrain():
+    """None (the default): 5 samples per interval on planar terrains, 9 on stairs; an explicit
+    count applies on every terrain; a bad one is refused, naming the field."""
+    def fr(nlp):
+        return next(b for b in nlp.blocks if b.name == "midpoint_distance").fr
+    assert len(fr(GaitNLP(Flat(), nodes=SMALL))) == 5 and len(fr(GaitNLP(Ramp(0.2), nodes=SMALL))) == 5
+    st = GaitNLP(Stairs(-0.1), nodes=SMALL)
+    assert np.allclose(fr(st), np.arange(1, 10) / 10)
+    assert len(fr(GaitNLP(Stairs(-0.1), nodes=SMALL, midpoint_samples=5))) == 5
+    assert len(fr(GaitNLP(Flat(), nodes=SMALL, midpoint_samples=9))) == 9
+    for bad in (0, 2.5, True, "9"):
+        with pytest.raises(ValueError, match="midpoint_samples"):
+            GaitNLP(Stairs(-0.1), nodes=SMALL, midpoint_samples=bad)
 
 
 def test_unpack_and_guess(small):

@@ -162,7 +162,7 @@ class GaitNLP:
             return tuple((i + 1) / (k + 1) for i in range(k))
         mid = None
         if s.midpoint_clearance:                                                 # Eq. 16 between nodes
-            mid = MidpointDistance(L, mk, ter, fractions=fractions(s.midpoint_samples))
+            mid = MidpointDistance(L, mk, ter, fractions=fractions(s.samples_between_nodes(ter)))
             blocks.append(mid)
         if not ter.planar and s.sole_points > 0:                                 # Eq. 16 along soles
             blocks.append(SoleClearance(L, mk, ter, r.feet, fractions=fractions(s.sole_points), mid=mid))

@@ -6,6 +6,9 @@ import math
 from dataclasses import dataclass
 
 TRANSCRIPTIONS = ("endpoint", "literal", "index1")
+# between-node clearance samples per node interval when ``midpoint_samples`` is None
+MIDPOINT_SAMPLES_PLANAR = 5
+MIDPOINT_SAMPLES_STAIRS = 9
 
 
 @dataclass
@@ -62,13 +65,18 @@ class Settings:
     midpoint_clearance : bool, default True
         Impose Eq. 16 (``Phi >= 0``) also between adjacent nodes, on the cubic
         Hermite of q with v, for points inactive at both nodes.
-    midpoint_samples : int, default 5
+    midpoint_samples : int or None, default None
         Fractions ``k / (samples + 1)`` of each node interval where that
-        clearance is imposed. With 3, 3 of the first 19 converged gaits of the
-        flat study failed ``verify``: the swing toe skimming the ground dipped
-        0.2-0.3 mm below it between the samples at 1/2 and 3/4; with 5 all 3
-        verify, and flat seeds 0-19 converge 19/20, all verified, at about 27 %
-        more time per iteration (benchmarks/README.md, speed table).
+        clearance is imposed; None: ``MIDPOINT_SAMPLES_PLANAR`` (5) on planar
+        terrains, ``MIDPOINT_SAMPLES_STAIRS`` (9) on stairs. With 3, 3 of the
+        first 19 converged gaits of the flat study failed ``verify``: the
+        swing toe skimming the ground dipped 0.2-0.3 mm below it between the
+        samples at 1/2 and 3/4; with 5 all 3 verify, and flat seeds 0-19
+        converge 19/20, all verified, at about 27 % more time per iteration
+        (benchmarks/README.md, speed table). On stairs 5 are too few: a swing
+        heel crossing a stair edge dips into the smooth profile's shoulder
+        (a few millimetres of blend) between them (study, stairs -0.1: 22 of
+        39 converged gaits verified); with 9, 37 of 40 (version 0.7.0).
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
@@ -192,7 +200,7 @@ class Settings:
     anchor: str = "l_toe"
     power: str = "split"
     midpoint_clearance: bool = True
-    midpoint_samples: int = 5
+    midpoint_samples: int | None = None
     band_position: float = 1e-4
     band_velocity: float = 1e-3
     band_between_nodes: bool = False
@@ -233,9 +241,10 @@ class Settings:
                 raise ValueError(f"pitch_range: expected (lo, hi) in rad or None, got {self.pitch_range!r}") from None
             if not lo < hi:
                 raise ValueError(f"pitch_range: expected lo < hi, got {self.pitch_range!r}")
-        if isinstance(self.midpoint_samples, bool) or not isinstance(self.midpoint_samples, int) \
-                or self.midpoint_samples < 1:
-            raise ValueError(f"midpoint_samples: expected an integer >= 1, got {self.midpoint_samples!r}")
+        if self.midpoint_samples is not None and (isinstance(self.midpoint_samples, bool)
+                                                  or not isinstance(self.midpoint_samples, int)
+                                                  or self.midpoint_samples < 1):
+            raise ValueError(f"midpoint_samples: expected an integer >= 1 or None, got {self.midpoint_samples!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
         for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes", "cost_impacts"):
@@ -270,6 +279,14 @@ class Settings:
                              f"({-self.base_speed:g}, {self.base_speed:g}) m/s or None, got {v!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
+
+    def samples_between_nodes(self, terrain) -> int:
+        """Between-node clearance samples per interval on ``terrain``:
+        ``midpoint_samples``, or by default 5 on planar terrains and 9 on
+        stairs (see ``midpoint_samples``)."""
+        if self.midpoint_samples is not None:
+            return self.midpoint_samples
+        return MIDPOINT_SAMPLES_PLANAR if terrain.planar else MIDPOINT_SAMPLES_STAIRS
 
     def as_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}

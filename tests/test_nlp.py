@@ -225,6 +225,31 @@ def test_midpoint_samples_default_per_terrain():
             GaitNLP(Stairs(-0.1), nodes=SMALL, midpoint_samples=bad)
 
 
+def test_clearance_margin_moves_only_swinging_between_node_rows():
+    """clearance_margin (default 0) becomes the lower bound of the between-node rows (midpoint and
+    sole) of points inactive at both nodes of their interval; node rows and every other bound are
+    untouched; bad values are refused, naming the field."""
+    a = GaitNLP(Stairs(0.08), nodes=SMALL, clearance_margin=5e-4)
+    b = GaitNLP(Stairs(0.08), nodes=SMALL)
+    (la, ua), (lb, ub) = a.bounds_all(), b.bounds_all()
+    assert np.array_equal(ua, ub)
+    moved = np.nonzero(la != lb)[0]
+    assert len(moved) and np.all(la[moved] == 5e-4) and np.all(lb[moved] == 0.0)
+    mid = next(blk for blk in a.blocks if blk.name == "midpoint_distance")
+    o0, o1 = a.row_offsets["midpoint_distance"]
+    either = a.schedule.active_at_either(mid.pairs).ravel()
+    in_mid = moved[(moved >= o0) & (moved < o1)] - o0
+    assert np.array_equal(np.sort(in_mid), np.nonzero(~either)[0])
+    s0, s1 = a.row_offsets["sole_clearance"]
+    sole = next(blk for blk in a.blocks if blk.name == "sole_clearance")
+    in_sole = moved[(moved >= s0) & (moved < s1)] - s0
+    assert len(in_sole) and np.all(in_sole >= sole.node_rows)          # between nodes only
+    assert len(moved) == len(in_mid) + len(in_sole)
+    for bad in (-1e-3, 0.1, True, "1", None):
+        with pytest.raises(ValueError, match="clearance_margin"):
+            GaitNLP(Stairs(0.08), nodes=SMALL, clearance_margin=bad)
+
+
 def test_unpack_and_guess(small):
     x = small.random_guess(7)
     assert np.all(x >= small.lb) and np.all(x <= small.ub)

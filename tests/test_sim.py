@@ -117,3 +117,38 @@ def test_phase_never_stalls_when_the_hip_does(gait):
     assert np.allclose(np.diff([tau for _, tau in moving]), 0.05)
     late = phases(1.0, [0.0, ref.T + 0.1])
     assert late[-1][0] == 1 and late[-1][1] == pytest.approx(0.1 + late[0][1])
+
+
+def test_loaded_point_rules(gait):
+    """OutputController.loaded: "schedule" holds the reference domain's active points whatever the
+    simulator says; "touching" those of them (or of the next domain) touching now; "latched" holds a
+    point from its first touch while the schedule allows it, through the bounces of a strike, and
+    releases it when the schedule lets it lift. An unknown rule is refused, naming the field."""
+    from amber_opt.sim import OutputController, Reference
+    r = gait.robot()
+    ref = Reference(gait, r)
+    sched = sorted(ref.active(0, 0))
+    assert sched
+    other = [c for c in range(r.nc) if c not in sched]
+
+    def pins(rule, contacts, dom=0, st=None):
+        ctx = dict(ref=ref, robot=r, contact=np.array(contacts))
+        return OutputController(loaded=rule)._loaded_points(ref, r, 0, dom, ctx, {} if st is None else st)
+    nothing = np.zeros(r.nc, bool)
+    everything = np.ones(r.nc, bool)
+    assert pins("schedule", nothing) == sched
+    assert pins("touching", nothing) == [] and pins("latched", nothing) == []
+    # touching everything: only the points the schedule allows (this domain or the next)
+    nxt = set(ref.active(0, 1))
+    allowed = sorted(set(sched) | nxt)
+    assert pins("touching", everything) == allowed
+    st = {}
+    assert pins("latched", everything, st=st) == allowed
+    assert pins("latched", nothing, st=st) == allowed      # a bounce keeps the latch
+    assert pins("touching", nothing) == []
+    # a point no longer allowed is released (domain 1 of step 0: the heel has lifted)
+    later = pins("latched", nothing, dom=1, st=st)
+    assert set(later) <= set(ref.active(0, 1)) | set(ref.active(0, 2))
+    assert all(c not in later for c in other if c not in set(ref.active(0, 1)) | set(ref.active(0, 2)))
+    with pytest.raises(ValueError, match="loaded"):
+        OutputController(loaded="magic")

@@ -77,6 +77,19 @@ class Settings:
         heel crossing a stair edge dips into the smooth profile's shoulder
         (a few millimetres of blend) between them (study, stairs -0.1: 22 of
         39 converged gaits verified); with 9, 37 of 40 (version 0.7.0).
+    clearance_margin : float, default 0.0
+        Lower bound (m) of the between-node distance rows of a point inactive
+        at both nodes of its interval (and of the sole points' between-node
+        rows of a swinging foot): ``Phi >= clearance_margin`` at the samples
+        instead of ``>= 0``. Why one would want it: a swing toe that rides up
+        the smooth stair profile's blend at a riser grazes it at the samples
+        and dips below it between them, by up to the blend's curvature times
+        the squared sample spacing over 8 (Stairs(0.08), 9 samples: 0.22 and
+        0.39 mm, where ``verify`` allows 0.11 mm); a margin above the dip makes
+        clearance at the samples imply clearance between them, at no extra
+        rows. Measured on Stairs(0.08), sweep guesses 0-5 (benchmarks/README.md,
+        study section): 0.5 mm makes convergence collapse (2 of 6 against 4 of
+        6, none verified, COT twice as high), so it is off by default.
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3
@@ -201,6 +214,7 @@ class Settings:
     power: str = "split"
     midpoint_clearance: bool = True
     midpoint_samples: int | None = None
+    clearance_margin: float = 0.0
     band_position: float = 1e-4
     band_velocity: float = 1e-3
     band_between_nodes: bool = False
@@ -245,6 +259,9 @@ class Settings:
                                                   or not isinstance(self.midpoint_samples, int)
                                                   or self.midpoint_samples < 1):
             raise ValueError(f"midpoint_samples: expected an integer >= 1 or None, got {self.midpoint_samples!r}")
+        v = self.clearance_margin
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < 0.05:
+            raise ValueError(f"clearance_margin: expected a distance in [0, 0.05) m, got {v!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
         for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes", "cost_impacts"):

@@ -6,6 +6,10 @@ from dataclasses import dataclass
 import numpy as np
 
 
+#: how OutputController picks the contact points it holds (``loaded``)
+LOADED_RULES = ("schedule", "touching", "latched")
+
+
 # -------------------------------------------------------------- controllers
 @dataclass
 class PDController:
@@ -35,10 +39,13 @@ class OutputController:
     the hip-only phase). (Scaling the reference velocity
     by the actual over the reference hip speed was measured and removed: it fed
     speed back, the robot sped up to 1.8 m/s and fell after 5 steps.)
-    Loaded points: those touching the ground in the simulation that are
-    active in the reference's domain or the next (``pin_actual``; else the
-    reference domain's active points), less any
-    whose normal force comes out negative (an active set, re-solved).
+    Loaded points (``loaded``): ``"schedule"``, the reference domain's active
+    points; ``"touching"``, those touching the ground in the simulation now
+    that are active in the reference's domain or the next (``pin_actual=True``
+    is the same); ``"latched"``, a point allowed so (this domain or the next)
+    is held from its first touch in the simulation, through the bounces of its
+    strike, until the schedule lets it lift. In each case less any whose
+    normal force comes out negative (an active set, re-solved).
     Outputs: the torso's world pitch (weight ``w_pitch``) and every actuated
     joint (weight 1), each tracked as ``a_des = a_ref + kp e + kd de``.
     Per control step it solves, in least squares, ``M a + h = B u + J_c^T f``
@@ -57,6 +64,31 @@ class OutputController:
     w_ff: float = 0.1
     pin_actual: bool = False
     min_phase_rate: float = 0.5
+    loaded: str = "schedule"
+
+    def __post_init__(self):
+        if self.loaded not in LOADED_RULES:
+            raise ValueError(f"loaded: expected one of {LOADED_RULES}, got {self.loaded!r}")
+
+    def _loaded_points(self, ref, r, step, dom, ctx, st):
+        """The contact points held in the control step (before the active set on their forces)."""
+        rule = "touching" if self.pin_actual else self.loaded
+        pins = list(ref.active(step, dom))
+        if rule == "schedule" or "contact" not in ctx:
+            return pins
+        # the points the schedule allows: active in the reference's domain or the next one
+        # (a strike that came early); a point due to lift is left free
+        nd = len(ref.seq.domains)
+        nxt_step, nxt = (step, dom + 1) if dom + 1 < nd else (step + 1, 0)
+        allowed = set(pins) | set(ref.active(nxt_step, nxt))
+        touching = {c for c in range(r.nc) if ctx["contact"][c]}
+        if rule == "touching":  # touching the ground at this instant
+            return sorted(touching & allowed)
+        # "latched": a point is held from its first touch while allowed, through the bounces of
+        # its strike, and released when the schedule lets it lift
+        held = (set(st.get("held", ())) & allowed) | (touching & allowed)
+        st["held"] = sorted(held)
+        return sorted(held)
 
     def __call__(self, t, q, v, ctx):
         import pinocchio as pin
@@ -82,14 +114,7 @@ class OutputController:
         hvec = d.nle.copy()
         act = r.actuated
         nv, nu = m.nv, len(act)
-        pins = list(ref.active(step, dom))
-        if self.pin_actual and "contact" in ctx:
-            # touching the ground now (MuJoCo) and active in the reference's domain or the next
-            # one (a strike that came early); a point due to lift is left free
-            nd = len(ref.seq.domains)
-            nxt_step, nxt = (step, dom + 1) if dom + 1 < nd else (step + 1, 0)
-            allowed = set(pins) | set(ref.active(nxt_step, nxt))
-            pins = [c for c in range(r.nc) if ctx["contact"][c] and c in allowed]
+        pins = self._loaded_points(ref, r, step, dom, ctx, st)
         pin.forwardKinematics(m, d, q, v, np.zeros(nv))
         pin.updateFramePlacements(m, d)
         Jall, ball = {}, {}

@@ -57,7 +57,8 @@ class MidpointDistance(Block):
         self.cu = np.full(self.rows, INF)
 
     def bounds(self, sched, settings):
-        """``>= 0`` where the point is active at neither node of the pair; where
+        """``>= clearance_margin`` (default 0) where the point is
+        active at neither node of the pair; where
         it is active at one, ``>= -band_position`` (index1) or free. With
         ``band_between_nodes`` (index1), where it is active at both nodes (it
         stays in contact) also ``<= band_position``: the drift band then holds
@@ -69,13 +70,13 @@ class MidpointDistance(Block):
         hi = np.full(act.shape, INF)
         if sched.transcription == "index1":
             bp = settings.band_position
-            lo = np.where(act, -bp, 0.0)
+            lo = np.where(act, -bp, settings.clearance_margin)
             if settings.band_between_nodes:
                 hi[both] = bp
             elif not settings.stance_rows_between_nodes:
                 lo[both] = -INF      # no bound: IPOPT never sees these rows
         else:
-            lo = np.where(act, -INF, 0.0)
+            lo = np.where(act, -INF, settings.clearance_margin)
         return lo.ravel(), hi.ravel()
 
     def qmid(self, E):
@@ -163,19 +164,21 @@ class SoleClearance(Block):
         self.cu = np.full(self.rows, INF)
 
     def bounds(self, sched, settings):
-        """``>= 0`` where neither point of the foot is active (at the node, or
-        at either node of the sample's pair), else ``>= -band_position``
-        (index1) or free."""
+        """``>= 0`` where neither point of the foot is active at the node
+        (``>= clearance_margin`` at the samples of a pair where it is active at
+        neither node), else ``>= -band_position`` (index1) or free."""
         lo_act = -settings.band_position if sched.transcription == "index1" else -INF
         nb = len(self.b)
 
         def foot_rows(active):  # (K, nc) -> (K * nf * nb,)
             A = np.stack([active[:, list(f)].any(axis=1) for f in self.feet], axis=1)
             return np.repeat(A[..., None], nb, axis=2).ravel()
-        parts = [foot_rows(sched.active)]
-        if self.mid is not None:
-            parts.append(foot_rows(sched.active_at_either(self.mid.pairs)))
-        return np.where(np.concatenate(parts), lo_act, 0.0), np.full(self.rows, INF)
+        node = foot_rows(sched.active)
+        lo = [np.where(node, lo_act, 0.0)]
+        if self.mid is not None:  # between nodes: a swinging foot keeps the clearance margin
+            lo.append(np.where(foot_rows(sched.active_at_either(self.mid.pairs)), lo_act,
+                               settings.clearance_margin))
+        return np.concatenate(lo), np.full(self.rows, INF)
 
     def _blend(self, A):
         """(1 - b) A[:, heel] + b A[:, toe] for every foot and fraction: (K, nf, nb, ...)."""

@@ -23,16 +23,18 @@ optima) is ``benchmarks/study200_report.py``.
 Version pin: a store records the package version it was made with, and a
 sweep refuses to resume it under another (``StoreMismatch``). The flat and
 ramp stores are version 0.5.0 (commit 3de8562); the two stairs stores are
-version 0.7.0 (commit 3cc33d9), whose stairs default of 9 between-node
-samples (5 in 0.5.0) fixes the swing heel's dip at stair edges (the planar
-terrains' NLP is the same in both; 0.7.1 adds settings, not defaults). The 0.5.0 stairs -0.1 runs that showed the defect are kept in
-``results/study200_v050_stairs/``. To resume a store after a version change,
+version 0.7.2 (the commit that set it), whose stairs default of 9
+between-node samples in every stage (5 in 0.5.0) fixes the swing heel's dip
+at stair edges (the planar terrains' NLP is the same in both). Superseded
+stairs runs are kept: 0.5.0's in ``results/study200_v050_stairs/``, 0.7.0's
+(5 samples on the stand-in, 9 on the stairs) in ``results/study200_v070_stairs/``.
+To resume a store after a version change,
 run this script from that version's tree, writing into the checkout::
 
     mkdir -p /tmp/tree05 && git archive 3de8562 | tar xf - -C /tmp/tree05 && cd /tmp/tree05 && \
     PYTHONPATH=. python benchmarks/study200.py --git-commit --out /path/to/checkout/benchmarks/results/study200
 
-(for the stairs: ``git archive 3cc33d9`` into /tmp/tree07, ``--terrains stairs:-0.1,0.5 stairs:0.08,0.5``).
+(for the stairs: ``git archive`` of the 0.7.2 commit, ``--terrains stairs:-0.1,0.5 stairs:0.08,0.5``).
 """
 from __future__ import annotations
 

@@ -176,3 +176,6 @@ def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
     if isinstance(terrain, Stairs):
         assert dx == pytest.approx(terrain.w, abs=1e-6)
         assert [st["status"] for st in g.stats["stages"]][-1] == "Solve_Succeeded"
+        # both stages, the planar stand-in's too, sample between nodes as stairs do
+        from amber_opt.nlp.settings import MIDPOINT_SAMPLES_STAIRS
+        assert g.settings["midpoint_samples"] == MIDPOINT_SAMPLES_STAIRS

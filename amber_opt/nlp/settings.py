@@ -87,9 +87,11 @@ class Settings:
         the squared sample spacing over 8 (Stairs(0.08), 9 samples: 0.22 and
         0.39 mm, where ``verify`` allows 0.11 mm); a margin above the dip makes
         clearance at the samples imply clearance between them, at no extra
-        rows. Measured on Stairs(0.08), sweep guesses 0-5 (benchmarks/README.md,
-        study section): 0.5 mm makes convergence collapse (2 of 6 against 4 of
-        6, none verified, COT twice as high), so it is off by default.
+        rows. Measured on Stairs(0.08), sweep guesses 0-5, under 0.7.0's stage
+        sampling (5 samples on the planar stand-in, 9 on the stairs;
+        results/stairs008_margin_screen.txt): 0.5 mm made convergence collapse
+        (2 of 6 against 4 of 6, none verified, COT twice as high), so it is off
+        by default.
     band_position : float, default 1e-4
         index1: |Phi| bound at active nodes (m).
     band_velocity : float, default 1e-3

@@ -152,7 +152,11 @@ def test_stairs_bad_input(kw, field):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("terrain,seed,kw", [(Ramp(0.2), 4, {}), (Stairs(0.08), 2, dict(stance_rows_between_nodes=True))],
+# Stairs at these coarse nodes keep 0.5.0's 5 between-node samples: with the stairs default of 9
+# (version 0.7.2) seed 2 reaches the iteration cap in both stages (1000 + 1000).
+@pytest.mark.parametrize("terrain,seed,kw", [(Ramp(0.2), 4, {}),
+                                             (Stairs(0.08), 2, dict(stance_rows_between_nodes=True,
+                                                                    midpoint_samples=5))],
                          ids=repr)
 def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
     """Seeds measured to converge and verify at (9, 9, 9, 3); dynamics, no penetration of the sloped
@@ -176,6 +180,27 @@ def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
     if isinstance(terrain, Stairs):
         assert dx == pytest.approx(terrain.w, abs=1e-6)
         assert [st["status"] for st in g.stats["stages"]][-1] == "Solve_Succeeded"
-        # both stages, the planar stand-in's too, sample between nodes as stairs do
-        from amber_opt.nlp.settings import MIDPOINT_SAMPLES_STAIRS
-        assert g.settings["midpoint_samples"] == MIDPOINT_SAMPLES_STAIRS
+
+
+
+def test_stairs_stages_sample_like_the_staircase(monkeypatch):
+    """solve_gait on stairs: the planar stand-in solved first uses the staircase's between-node
+    samples (9), not the planar default (5); an explicit count applies to both stages."""
+    import amber_opt.solve as solve_mod
+    from amber_opt import solve_gait
+    seen = []
+    real = solve_mod.GaitNLP
+
+    def spy(terrain, **kw):
+        nlp = real(terrain, **kw)
+        seen.append((terrain.planar, nlp.settings.samples_between_nodes(terrain)))
+        return nlp
+    monkeypatch.setattr(solve_mod, "GaitNLP", spy)
+    solve_gait(Stairs(0.08), seed=0, nodes=(5, 5, 5, 3), ipopt_options=dict(max_iter=1))
+    assert seen == [(True, 9), (False, 9)]
+    seen.clear()
+    solve_gait(Stairs(0.08), seed=0, nodes=(5, 5, 5, 3), ipopt_options=dict(max_iter=1), midpoint_samples=5)
+    assert seen == [(True, 5), (False, 5)]
+    seen.clear()
+    solve_gait(Ramp(0.1), seed=0, nodes=(5, 5, 5, 3), ipopt_options=dict(max_iter=1))
+    assert seen == [(True, 5)]

@@ -191,9 +191,9 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     soften : bool, default True
         On a terrain with a planar stand-in (``terrain.softened()``: stairs'
         mean slope) and no ``initial_guess``, solve the stand-in first and
-        warm-start the terrain from it (a first stage; see ``stages``). Every
-        stage then uses the terrain's between-node samples (``midpoint_samples``
-        None: 9 for stairs, on the stand-in too).
+        warm-start the terrain from it (a first stage; see ``stages``). The
+        stand-in is a staircase too (``step_height`` h), so it gets the stairs'
+        between-node samples (``Settings.samples_between_nodes``).
     preset : {"paper", "walk"} or None
         A named set of settings for the terrain (:mod:`amber_opt.presets`:
         ``"paper"``, Table II's domain durations and a d_min fitted to its flat
@@ -218,12 +218,6 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
     soft = getattr(terrain, "softened", lambda: None)() if soften and initial_guess is None else None
     if soft is not None:
         stages = [{"terrain": soft}] + list(stages or [])
-        if settings.get("midpoint_samples") is None:
-            # every stage samples as densely as the terrain it prepares for: with 5 samples on the
-            # stand-in and 9 on the staircase, stairs -0.1 converged 15 and verified 4 of 20 guesses
-            # (COT up to 0.23); with 9 in both, 40 and 37 of 40 (benchmarks/README.md, study)
-            from .nlp.settings import Settings
-            settings = dict(settings, midpoint_samples=Settings.from_kwargs(**settings).samples_between_nodes(terrain))
     if stages:
         if not isinstance(stages, (list, tuple)) or not all(isinstance(st, dict) for st in stages):
             raise TypeError(f"stages: expected a list of dicts of settings, got {stages!r}")

@@ -211,13 +211,15 @@ def test_bad_settings():
 
 
 def test_midpoint_samples_default_per_terrain():
-    """None (the default): 5 samples per interval on planar terrains, 9 on stairs; an explicit
+    """None (the default): 9 samples per interval on stairs and their planar stand-in, 5 elsewhere; an explicit
     count applies on every terrain; a bad one is refused, naming the field."""
     def fr(nlp):
         return next(b for b in nlp.blocks if b.name == "midpoint_distance").fr
     assert len(fr(GaitNLP(Flat(), nodes=SMALL))) == 5 and len(fr(GaitNLP(Ramp(0.2), nodes=SMALL))) == 5
     st = GaitNLP(Stairs(-0.1), nodes=SMALL)
     assert np.allclose(fr(st), np.arange(1, 10) / 10)
+    assert len(fr(GaitNLP(Stairs(-0.1).softened(), nodes=SMALL))) == 9       # the planar stand-in too
+    assert len(fr(GaitNLP(Stairs(0.0), nodes=SMALL))) == 5                   # no steps: flat
     assert len(fr(GaitNLP(Stairs(-0.1), nodes=SMALL, midpoint_samples=5))) == 5
     assert len(fr(GaitNLP(Flat(), nodes=SMALL, midpoint_samples=9))) == 9
     for bad in (0, 2.5, True, "9"):

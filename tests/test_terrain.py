@@ -182,7 +182,6 @@ def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
         assert [st["status"] for st in g.stats["stages"]][-1] == "Solve_Succeeded"
 
 
-
 def test_stairs_stages_sample_like_the_staircase(monkeypatch):
     """solve_gait on stairs: the planar stand-in solved first uses the staircase's between-node
     samples (9), not the planar default (5); an explicit count applies to both stages."""

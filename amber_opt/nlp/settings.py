@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 TRANSCRIPTIONS = ("endpoint", "literal", "index1")
 # between-node clearance samples per node interval when ``midpoint_samples`` is None
+# (stairs: terrains with step_height != 0, their planar stand-in included)
 MIDPOINT_SAMPLES_PLANAR = 5
 MIDPOINT_SAMPLES_STAIRS = 9
 
@@ -67,8 +68,8 @@ class Settings:
         Hermite of q with v, for points inactive at both nodes.
     midpoint_samples : int or None, default None
         Fractions ``k / (samples + 1)`` of each node interval where that
-        clearance is imposed; None: ``MIDPOINT_SAMPLES_PLANAR`` (5) on planar
-        terrains, ``MIDPOINT_SAMPLES_STAIRS`` (9) on stairs. With 3, 3 of the
+        clearance is imposed; None: ``MIDPOINT_SAMPLES_STAIRS`` (9) on stairs
+        (and their planar stand-in), ``MIDPOINT_SAMPLES_PLANAR`` (5) elsewhere. With 3, 3 of the
         first 19 converged gaits of the flat study failed ``verify``: the
         swing toe skimming the ground dipped 0.2-0.3 mm below it between the
         samples at 1/2 and 3/4; with 5 all 3 verify, and flat seeds 0-19
@@ -76,7 +77,8 @@ class Settings:
         (benchmarks/README.md, speed table). On stairs 5 are too few: a swing
         heel crossing a stair edge dips into the smooth profile's shoulder
         (a few millimetres of blend) between them (study, stairs -0.1: 22 of
-        39 converged gaits verified); with 9, 37 of 40 (version 0.7.0).
+        39 converged gaits verified); with 9, 37 of 40
+        (results/stairs_mid9_sweep40.txt).
     clearance_margin : float, default 0.0
         Lower bound (m) of the between-node distance rows of a point inactive
         at both nodes of its interval (and of the sole points' between-node
@@ -301,11 +303,17 @@ class Settings:
 
     def samples_between_nodes(self, terrain) -> int:
         """Between-node clearance samples per interval on ``terrain``:
-        ``midpoint_samples``, or by default 5 on planar terrains and 9 on
-        stairs (see ``midpoint_samples``)."""
+        ``midpoint_samples``, or by default 9 on a staircase (a terrain that
+        rises by steps, ``step_height != 0``: its planar stand-in included)
+        and 5 elsewhere (see ``midpoint_samples``). The stand-in counts as a
+        staircase because the stage that solves it must sample like the stage
+        it prepares: with 5 samples on the stand-in and 9 on the stairs,
+        stairs -0.1 converged 15 and verified 4 of its first 20 study guesses
+        (COT up to 0.23), against 20 and 20 with 9 in both
+        (benchmarks/README.md, study)."""
         if self.midpoint_samples is not None:
             return self.midpoint_samples
-        return MIDPOINT_SAMPLES_PLANAR if terrain.planar else MIDPOINT_SAMPLES_STAIRS
+        return MIDPOINT_SAMPLES_STAIRS if terrain.step_height != 0 else MIDPOINT_SAMPLES_PLANAR
 
     def as_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}

@@ -409,3 +409,33 @@ def test_impact_loss_cost_gradient_fd(seed):
     g = nlp.gradient(x)
     gd = jac_fd(lambda z: np.array([nlp.objective(z)]), x)[0]
     assert np.abs(g - gd).max() < 1e-7 * max(1, np.abs(gd).max())
+
+
+def test_slip_band_jacobian_fd_and_bounds():
+    """ContactSlip (slip_band): FD-checked Jacobian and pattern on flat and stairs, bounded only where a
+    point is active (not at a domain's first node), absent by default, bad values refused."""
+    for ter in (Flat(), Stairs(0.08, 0.5)):
+        nlp = GaitNLP(ter, nodes=SMALL, slip_band=1e-4)
+        for seed in (0, 1, 2):
+            check_jacobian(nlp, nlp.random_guess(seed, "uniform"))
+    nlp = GaitNLP(Flat(), nodes=SMALL, slip_band=2e-4)
+    o0, o1 = nlp.row_offsets["contact_slip"]
+    cl, cu = nlp.bounds_all()
+    lo, hi = cl[o0:o1].reshape(nlp.layout.N, nlp.layout.nc), cu[o0:o1].reshape(nlp.layout.N, nlp.layout.nc)
+    act = nlp.schedule.active.copy()
+    firsts = [nodes[0] for nodes in nlp.layout.domain_nodes]
+    act[firsts] = False
+    assert act.any() and (~act).any()
+    assert np.all(lo[act] == -2e-4) and np.all(hi[act] == 2e-4)
+    assert np.all(np.isinf(lo[~act])) and np.all(np.isinf(hi[~act]))
+    # the row is the tangential displacement from the domain's first node
+    x = nlp.random_guess(3, "uniform")
+    q = np.concatenate([d["q"] for d in nlp.unpack(x)])
+    P = np.array([nlp.robot.contact_positions(qk) for qk in q]) @ nlp.t
+    g, c = nlp.layout.domain_nodes[1][2], 1
+    row = nlp.constraints_all(x)[o0 + g * nlp.layout.nc + c]
+    assert abs(row - (P[g, c] - P[nlp.layout.domain_nodes[1][0], c])) < 1e-12
+    assert "contact_slip" not in GaitNLP(Flat(), nodes=SMALL).row_offsets
+    for bad in (0.0, -1e-4, 0.02, True, "1e-4"):
+        with pytest.raises(ValueError, match="slip_band"):
+            GaitNLP(Flat(), nodes=SMALL, slip_band=bad)

@@ -19,8 +19,8 @@ from ..hybrid import ContactSequence, heel_toe_walking
 from ..model import RobotModel, load_amber3
 from ..terms import NodeTerms
 from ..terrain import as_terrain
-from .blocks import (Anchor, Collocation, ContactAcceleration, ContactDistance, ContactVelocity, Dynamics,
-                     FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Transition)
+from .blocks import (Anchor, Collocation, ContactAcceleration, ContactDistance, ContactSlip, ContactVelocity,
+                     Dynamics, FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Transition)
 from .cost import CostOfTransport, ImpactLoss
 from .evaluation import Evaluator, structural_masks
 from .layout import Layout
@@ -157,6 +157,8 @@ class GaitNLP:
                   PowerSplit(L, r.actuated) if s.power == "split" else PowerSlack(L, r.actuated)]
         if self.index1:                                                          # Eq. 4, contact rows
             blocks.append(ContactAcceleration(L, mk, self.t, self.nvec))
+        if s.slip_band is not None:                                              # Eqs. 13-15, in position
+            blocks.append(ContactSlip(L, mk, self.t))
 
         def fractions(k):  # k evenly spaced interior points of [0, 1]
             return tuple((i + 1) / (k + 1) for i in range(k))

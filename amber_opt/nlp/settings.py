@@ -116,6 +116,19 @@ class Settings:
         0-19 (benchmarks/README.md, speed table): 560 rows and 14k nonzeros
         fewer, 20/20 converged and verified, median 12.1 s, mean 13.0 s,
         against 19/20, median 16.6 s, mean 21.5 s with the rows.
+    slip_band : float or None, default None
+        Tangential no-slip in position (m): an active point's displacement
+        along the terrain tangent from its position at its domain's first node,
+        ``|t . (p_c(q_k) - p_c(q_first))| <= slip_band``, at every node of the
+        domain (:class:`~amber_opt.nlp.blocks.contact.ContactSlip`). None (the
+        default): no such rows, a stance point is held by its velocity band and
+        acceleration rows only. Why one would want it: on stairs -0.1 a
+        re-solved run had its stance toe 2.2 mm off tangentially at the
+        midpoint node of D2's last interval (0.1 mm at the interval ends), the
+        velocity band holding at every node: the Hermite-Simpson midpoint of a
+        fast-rotating foot does not keep a point fixed that is fixed at the
+        interval's ends (``verify``'s "active-point sliding" failures). Not yet
+        measured at scale; off by default.
     sole_points : int, default 3
         On terrains that are not planar (stairs): points of each sole, evenly
         between heel and toe, kept above the surface at every node and, with
@@ -224,6 +237,7 @@ class Settings:
     band_between_nodes: bool = False
     stance_rows_between_nodes: bool = False
     sole_points: int = 3
+    slip_band: float | None = None
 
     @classmethod
     def from_kwargs(cls, **kw) -> "Settings":
@@ -266,6 +280,9 @@ class Settings:
         v = self.clearance_margin
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < 0.05:
             raise ValueError(f"clearance_margin: expected a distance in [0, 0.05) m, got {v!r}")
+        v = self.slip_band
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 0.01):
+            raise ValueError(f"slip_band: expected a distance in (0, 0.01) m or None, got {v!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
         for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes", "cost_impacts"):

@@ -7,7 +7,7 @@ module             blocks                                      equations
 ``dynamics``       :class:`Dynamics`, :class:`ContactAcceleration`  Eq. 4
 ``power``          :class:`PowerSplit`, :class:`PowerSlack`    Eqs. 9-11
 ``contact``        :class:`FrictionCone`, :class:`ContactDistance`,
-                   :class:`ContactVelocity`                    Eqs. 13-16
+                   :class:`ContactVelocity`, :class:`ContactSlip`  Eqs. 13-16
 ``clearance``      :class:`MidpointDistance`, :class:`SoleClearance`  Eq. 16 between nodes
 ``transition``     :class:`Transition`, :class:`Anchor`        Eqs. 7-8
 =================  ==========================================  ==================
@@ -19,11 +19,12 @@ construction, ``bounds(schedule, settings)``, ``scale(weight)``,
 from .base import Block
 from .clearance import MidpointDistance, SoleClearance
 from .collocation import Collocation
-from .contact import ContactDistance, ContactVelocity, FrictionCone
+from .contact import ContactDistance, ContactSlip, ContactVelocity, FrictionCone
 from .dynamics import ContactAcceleration, Dynamics
 from .power import PowerSlack, PowerSplit
 from .transition import Anchor, Transition
 
 __all__ = ["Block", "Collocation", "Dynamics", "ContactAcceleration", "PowerSlack", "PowerSplit",
-           "FrictionCone", "ContactDistance", "ContactVelocity", "MidpointDistance", "SoleClearance",
+           "FrictionCone", "ContactDistance", "ContactVelocity", "ContactSlip", "MidpointDistance",
+           "SoleClearance",
            "Transition", "Anchor"]

@@ -165,3 +165,60 @@ def free_velocity_rows(sched):
     inactive = sched.modes == INACTIVE
     guard = sched.modes == GUARD
     return np.stack([inactive | guard, inactive], axis=-1)
+
+
+class ContactSlip(Block):
+    """No slip in position (Eqs. 13-15, setting ``slip_band``): the tangential
+    displacement of every contact point from its position at its domain's first
+    node, ``t . (p_c(q_k) - p_c(q_first))``.
+
+    The velocity rows of Eqs. 13-15 hold an active point's tangential velocity
+    at the nodes; this holds its tangential position. Rows at every node but a
+    domain's first (where the row is zero), for every point; ``+-slip_band``
+    where the point is active, free elsewhere (IPOPT does not see free rows).
+    ``t`` is the terrain's tangent (its mean slope on stairs), the direction
+    ``verify`` measures sliding in."""
+
+    name, equation = "contact_slip", "Eqs. 13-15 (no slip, in position)"
+
+    def __init__(self, L, masks, t):
+        self.L, self.t = L, np.asarray(t, float)
+        nc = L.nc
+        self.Mj = masks["J"]
+        first = np.empty(L.N, dtype=np.int64)
+        for nodes in L.domain_nodes:
+            first[nodes] = nodes[0]
+        self.first = first
+        self.g = np.nonzero(first != np.arange(L.N))[0]  # nodes whose rows can move
+        jr, jc = [], []
+        for c in range(nc):
+            cols = np.nonzero(self.Mj[c])[0] + L.sl_q.start
+            rows = np.repeat(self.g * nc + c, len(cols))
+            jr += [rows, rows]
+            jc += [(L.node_off[self.g][:, None] + cols[None, :]).ravel(),
+                   (L.node_off[first[self.g]][:, None] + cols[None, :]).ravel()]
+        self.jr, self.jc = np.concatenate(jr), np.concatenate(jc)
+        self.rows = L.N * nc
+
+    def bounds(self, sched, settings):
+        """``+-slip_band`` where the point is active (but at its domain's first
+        node), free elsewhere."""
+        lo = np.full(sched.modes.shape, -INF)
+        hi = np.full(sched.modes.shape, INF)
+        if settings.slip_band is not None:
+            act = sched.active.copy()
+            act[self.first == np.arange(self.L.N)] = False
+            lo[act], hi[act] = -settings.slip_band, settings.slip_band
+        return lo.ravel(), hi.ravel()
+
+    def values(self, E):
+        s = E.pos @ self.t  # (N, nc)
+        return (s - s[self.first]).ravel()
+
+    def jac(self, E):
+        G = np.einsum("gcin,i->gcn", E.J, self.t)  # (N, nc, nv): t^T J_c
+        out = []
+        for c in range(self.L.nc):
+            m = self.Mj[c]
+            out += [G[self.g, c][:, m].ravel(), -G[self.first[self.g], c][:, m].ravel()]
+        return np.concatenate(out)

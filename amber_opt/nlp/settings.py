@@ -127,8 +127,10 @@ class Settings:
         midpoint node of D2's last interval (0.1 mm at the interval ends), the
         velocity band holding at every node: the Hermite-Simpson midpoint of a
         fast-rotating foot does not keep a point fixed that is fixed at the
-        interval's ends (``verify``'s "active-point sliding" failures). Not yet
-        measured at scale; off by default.
+        interval's ends (``verify``'s "active-point sliding" failures).
+        Screened at 1e-4 on 52 study runs (benchmarks/README.md, study,
+        "Where the stairs' sliding comes from"), not run as a study; off by
+        default.
     sole_points : int, default 3
         On terrains that are not planar (stairs): points of each sole, evenly
         between heel and toe, kept above the surface at every node and, with

@@ -206,8 +206,8 @@ class ContactSlip(Block):
         lo = np.full(sched.modes.shape, -INF)
         hi = np.full(sched.modes.shape, INF)
         if settings.slip_band is not None:
-            act = sched.active.copy()
-            act[self.first == np.arange(self.L.N)] = False
+            act = np.zeros_like(sched.active)
+            act[self.g] = sched.active[self.g]
             lo[act], hi[act] = -settings.slip_band, settings.slip_band
         return lo.ravel(), hi.ravel()
 

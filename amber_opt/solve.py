@@ -225,21 +225,63 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         for k, st in enumerate(stages):
             kw = dict(settings); kw.update(st)
             stage_terrain = kw.pop("terrain", terrain)  # a stage may solve a softer terrain
-            g = solve_gait(stage_terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
-                           robot=robot, guess=guess, scaling=scaling, progress=progress, soften=False, **kw)
+            kw.pop("refine", None)  # a preliminary stage hands its iterate on unrefined
+            g, _ = _solve_single(stage_terrain, seed, nodes, x, ipopt_options, robot, guess, scaling, progress, kw)
             its += g.iterations; tim += g.solve_time
             recorded = {k_: (repr(v) if k_ == "terrain" else v) for k_, v in st.items()}
             hist.append(dict(settings=recorded, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
             x = g.x
             if g.status == "Interrupted":
                 return g
-        g = solve_gait(terrain, seed=seed, nodes=nodes, initial_guess=x, ipopt_options=ipopt_options,
-                       robot=robot, guess=guess, scaling=scaling, progress=progress, soften=False, **settings)
+        g, nlp = _solve_single(terrain, seed, nodes, x, ipopt_options, robot, guess, scaling, progress, settings)
         hist.append(dict(settings={}, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
+        g = _refine(g, nlp, terrain, nodes, ipopt_options, robot, scaling, progress, settings)
         g.iterations += its; g.solve_time += tim
         g.seed = int(seed) if initial_guess is None else None
         g.stats["stages"] = hist
         return g
+    g, nlp = _solve_single(terrain, seed, nodes, initial_guess, ipopt_options, robot, guess, scaling, progress,
+                           settings)
+    return _refine(g, nlp, terrain, nodes, ipopt_options, robot, scaling, progress, settings)
+
+
+def _refine(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, scaling, progress,
+            settings) -> GaitResult:
+    """Between-node refinement (``Settings.refine`` rounds, :mod:`amber_opt.nlp.refine`):
+    while the converged gait's between-node rows fail at a dense sampling,
+    refine the NLP and solve it again from the gait. Returns the last solve,
+    with iterations and time summed and every round in ``stats["refine"]``."""
+    from .nlp.refine import between_node_check
+    rounds = nlp.settings.refine
+    if rounds == 0 or g.status == "Interrupted":
+        return g
+    kw, log, its, tim = dict(settings), [], 0, 0.0
+    for _ in range(rounds + 1):
+        if not g.success:
+            break
+        chk = between_node_check(nlp, g.x)
+        need = chk.needs(nlp.settings.refine_tol)
+        again = bool(need) and len(log) < rounds
+        log.append(dict(check=chk.as_dict(), status=g.status, iterations=g.iterations, solve_time=g.solve_time,
+                        refined=need, solved_again=again))
+        if not again:
+            break
+        kw.update(need)
+        its += g.iterations; tim += g.solve_time
+        seed = g.seed
+        g, nlp = _solve_single(terrain, 0, nodes, g.x, ipopt_options, robot, "rand", scaling, progress, kw)
+        g.seed = seed
+        if not g.success:
+            log.append(dict(check=None, status=g.status, iterations=g.iterations, solve_time=g.solve_time,
+                            refined={}, solved_again=False))
+    g.iterations += its; g.solve_time += tim
+    g.stats["refine"] = log
+    return g
+
+
+def _solve_single(terrain, seed, nodes, initial_guess, ipopt_options, robot, guess, scaling, progress,
+                  settings) -> GaitResult:
+    """One IPOPT solve of the NLP of ``settings`` on ``terrain``."""
     import cyipopt
 
     terrain = Flat() if terrain is None else terrain
@@ -297,7 +339,7 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
                  final_mu=cb.last[2])
     return build_result(nlp, x, success=(code == 0 and not cb.interrupted), status=status, status_code=code,
                         iterations=cb.iterations, solve_time=elapsed, seed=int(seed) if initial_guess is None else None,
-                        ipopt_options=opts, stats=stats)
+                        ipopt_options=opts, stats=stats), nlp
 
 
 def physical_cot(nlp: GaitNLP, x) -> float:

@@ -51,7 +51,7 @@ from .terrain import as_terrain, terrain_from_repr
 #: the fields of every per-run record (public: SweepResult.table() rows)
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
                  "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
-                 "walks", "sim_steps", "sim_reason", "sim_saturation")
+                 "walks", "sim_steps", "sim_reason", "sim_saturation", "refined")
 
 DEFAULT_WALL_TIME = 300.0
 
@@ -99,13 +99,15 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
     converged run passed :func:`amber_opt.verify` (None if it did not converge),
     ``verify_failed`` the names of the checks it failed; ``walks``, ``sim_steps``,
     ``sim_reason``, ``sim_saturation``: the closed-loop result of a sweep with
-    ``simulate=N`` (None otherwise, and for runs that did not converge)."""
+    ``simulate=N`` (None otherwise, and for runs that did not converge);
+    ``refined``: how many times between-node refinement solved the run again
+    (``Settings.refine``; None when it was off)."""
     walk = dict(walks=None, sim_steps=None, sim_reason=None, sim_saturation=None)
     if g is None:
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    **walk)
+                    refined=None, **walk)
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
     if w is not None:
@@ -115,7 +117,14 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
                 durations=[] if g.durations is None else [float(d) for d in g.durations],
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
-                verify_failed=[] if ver is None else list(ver["failed"]), error=g.error, **walk)
+                verify_failed=[] if ver is None else list(ver["failed"]), error=g.error,
+                refined=_refined(g), **walk)
+
+
+def _refined(g) -> int | None:
+    """Refinement solves of a run (``GaitResult.stats["refine"]``), None without refinement."""
+    log = g.stats.get("refine")
+    return None if log is None else sum(bool(r["solved_again"]) for r in log)
 
 
 @dataclass

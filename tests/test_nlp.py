@@ -413,7 +413,7 @@ def test_impact_loss_cost_gradient_fd(seed):
 
 def test_slip_band_jacobian_fd_and_bounds():
     """ContactSlip (slip_band): FD-checked Jacobian and pattern on flat and stairs, bounded only where a
-    point is active (not at a domain's first node), absent by default, bad values refused."""
+    point is active (not at a domain's first node), on by default, absent with None, bad values refused."""
     for ter in (Flat(), Stairs(0.08, 0.5)):
         nlp = GaitNLP(ter, nodes=SMALL, slip_band=1e-4)
         for seed in (0, 1, 2):
@@ -435,7 +435,8 @@ def test_slip_band_jacobian_fd_and_bounds():
     g, c = nlp.layout.domain_nodes[1][2], 1
     row = nlp.constraints_all(x)[o0 + g * nlp.layout.nc + c]
     assert abs(row - (P[g, c] - P[nlp.layout.domain_nodes[1][0], c])) < 1e-12
-    assert "contact_slip" not in GaitNLP(Flat(), nodes=SMALL).row_offsets
+    assert "contact_slip" in GaitNLP(Flat(), nodes=SMALL).row_offsets          # the default (0.8.0)
+    assert "contact_slip" not in GaitNLP(Flat(), nodes=SMALL, slip_band=None).row_offsets
     for bad in (0.0, -1e-4, 0.02, True, "1e-4"):
         with pytest.raises(ValueError, match="slip_band"):
             GaitNLP(Flat(), nodes=SMALL, slip_band=bad)

@@ -220,3 +220,99 @@ def test_cot_variants(gait, tmp_path):
     assert cv["with_impact_losses"] == pytest.approx(cv["eq11"] + cv["impact_loss"] / mgd, rel=1e-12)
     assert "positive work only" in gait.summary()
     assert GaitResult.load(gait.save(tmp_path / "g.npz")).cot_variants == cv
+
+
+def _dense_reference(g, dense, band):
+    """Worst between-node deficits of ``g`` at fractions k / (dense + 1), from the
+    trajectories (hermite + contact_positions), not from the NLP's rows."""
+    from amber_opt.hermite_simpson import hermite
+    robot, ter, seq = g.robot(), g.terrain, g.contact_sequence()
+    s_ = np.arange(1, dense + 1) / (dense + 1)
+    starts = np.r_[0, np.cumsum(g.nodes)]
+    clear, drift = 0.0, 0.0
+    for n in range(len(g.nodes)):
+        act = np.array([c in seq.domains[n].active for c in robot.contact_frames])
+        idx = np.arange(starts[n], starts[n + 1])
+        # a domain's first node is its guard (touchdown) or the previous domain's end
+        for j in range(len(idx) - 1):
+            k0, k1 = idx[j], idx[j + 1]
+            Q = hermite(g.q[k0], g.v[k0], g.q[k1], g.v[k1], g.t[k1] - g.t[k0], s_)
+            for qq in Q:
+                P = robot.contact_positions(qq)
+                phi = ter.distance(P[:, 0], P[:, 1])
+                clear = max(clear, float(np.max(np.where(act, 0.0, -band - phi), initial=0.0)))
+                drift = max(drift, float(np.max(np.where(act, np.abs(phi) - band, 0.0), initial=0.0)))
+    return clear, drift
+
+
+def test_between_node_check_matches_trajectories(gait):
+    """The dense check (the NLP's own rows at 31 fractions) against the same
+    figures computed from the trajectories, at the converged gait and at two
+    seeded random points of its NLP (where the rows fail by centimetres)."""
+    from amber_opt.nlp.refine import between_node_check
+    from amber_opt.solve import build_result
+    nlp = GaitNLP(Flat(), nodes=SMALL)
+    band = nlp.settings.band_position
+    xs = [gait.x] + [nlp.random_guess(s) for s in (3, 11)]
+    for x in xs:
+        g = build_result(nlp, x, success=False, status="test", status_code=0, iterations=0, solve_time=0.0,
+                         seed=None)
+        chk = between_node_check(nlp, x)
+        clear, drift = _dense_reference(g, 31, band)
+        assert chk.samples == 5 and chk.dense == 31
+        assert chk.clearance == pytest.approx(clear, rel=1e-9, abs=1e-12)
+        assert chk.drift == pytest.approx(drift, rel=1e-9, abs=1e-12)
+    assert chk.clearance > 1e-3 and chk.where["clearance"]   # the random point does fail
+    with pytest.raises(ValueError, match="dense"):
+        between_node_check(nlp, gait.x, dense=0)
+
+
+def test_between_node_check_needs():
+    from amber_opt.nlp.refine import BetweenNodeCheck
+    ok = BetweenNodeCheck(clearance=5e-6, drift=0.0, samples=5, dense=31)
+    assert ok.needs(1e-5) == {}
+    low = BetweenNodeCheck(clearance=2e-4, drift=0.0, samples=9, dense=31)
+    assert low.needs(1e-5) == {"midpoint_clearance": True, "midpoint_samples": 19}
+    both = BetweenNodeCheck(clearance=2e-4, drift=3e-5, samples=5, dense=31)
+    assert both.needs(1e-5) == {"midpoint_clearance": True, "midpoint_samples": 11, "band_between_nodes": True}
+
+
+@pytest.mark.slow
+def test_refine_rounds(gait, monkeypatch):
+    """solve_gait's refinement loop: a failing check refines the NLP and solves
+    again from the gait; rounds are logged, iterations summed, the seed kept;
+    the number of rounds is bounded; no check without ``refine``."""
+    import amber_opt.nlp.refine as R
+    calls = []
+    real = R.between_node_check
+
+    def fake(nlp, x, dense=R.REFINE_SAMPLES):
+        chk = real(nlp, x, dense)
+        calls.append(nlp.settings.samples_between_nodes(nlp.terrain))
+        chk.clearance = 1e-3 if len(calls) == 1 else 0.0   # the first gait fails, the refined one passes
+        return chk
+    monkeypatch.setattr(R, "between_node_check", fake)
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST, refine=2)
+    log = g.stats["refine"]
+    assert calls == [5, 11] and len(log) == 2
+    assert log[0]["refined"] == {"midpoint_clearance": True, "midpoint_samples": 11} and log[1]["refined"] == {}
+    assert g.settings["midpoint_samples"] == 11 and g.success
+    assert g.iterations == log[0]["iterations"] + log[1]["iterations"]
+    # a check that always fails stops after `refine` rounds, with the last check logged
+    calls.clear()
+    monkeypatch.setattr(R, "between_node_check",
+                        lambda nlp, x, dense=31: R.BetweenNodeCheck(1e-3, 0.0, nlp.settings.samples_between_nodes(
+                            nlp.terrain), dense))
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST, refine=1)
+    log = g.stats["refine"]
+    assert len(log) == 2 and g.settings["midpoint_samples"] == 11 and g.success
+    assert log[1]["refined"]["midpoint_samples"] == 23    # wanted, not done: one round only
+    # a solve that fails is not checked
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=dict(FAST, max_iter=5), refine=1)
+    assert g.stats["refine"] == [] and not g.success
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=dict(FAST, max_iter=5), refine=0)
+    assert "refine" not in g.stats
+    with pytest.raises(ValueError, match="refine"):
+        solve_gait(Flat(), nodes=SMALL, refine=-1)
+    with pytest.raises(ValueError, match="refine_tol"):
+        solve_gait(Flat(), nodes=SMALL, refine_tol=0.0)

@@ -12,14 +12,15 @@ from amber_opt.nlp.layout import Layout
 # Table I at the paper's nodes, per transcription (benchmarks/table1.py, results/table1.txt); a
 # change to these counts is a change of the NLP and must be deliberate (0.4.0: 5 clearance samples
 # between nodes instead of 3, 512 inequality rows more; 0.5.0, index1: no between-node rows for
-# points active at both nodes, 560 rows fewer)
+# points active at both nodes, 560 rows fewer; 0.8.0: ContactSlip, one row per node and contact point,
+# 112 of them bounded)
 TABLE_I = {
-    "index1": dict(variables=4435, free_variables=3969, constraints=4115, equality=3005, inequality=1110,
-                   unbounded_rows=1042, nonzeros_free=51493),
-    "endpoint": dict(variables=4435, free_variables=3825, constraints=3837, equality=2847, inequality=990,
-                     unbounded_rows=776, nonzeros_free=47969),
-    "literal": dict(variables=4435, free_variables=3739, constraints=3901, equality=2911, inequality=990,
-                    unbounded_rows=712, nonzeros_free=48275),
+    "index1": dict(variables=4435, free_variables=3969, constraints=4227, equality=3005, inequality=1222,
+                   unbounded_rows=1202, nonzeros_free=52837),
+    "endpoint": dict(variables=4435, free_variables=3825, constraints=3949, equality=2847, inequality=1102,
+                     unbounded_rows=936, nonzeros_free=49313),
+    "literal": dict(variables=4435, free_variables=3739, constraints=4013, equality=2911, inequality=1102,
+                    unbounded_rows=872, nonzeros_free=49619),
 }
 
 

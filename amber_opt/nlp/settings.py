@@ -116,21 +116,39 @@ class Settings:
         0-19 (benchmarks/README.md, speed table): 560 rows and 14k nonzeros
         fewer, 20/20 converged and verified, median 12.1 s, mean 13.0 s,
         against 19/20, median 16.6 s, mean 21.5 s with the rows.
-    slip_band : float or None, default None
+    slip_band : float or None, default 1e-4
         Tangential no-slip in position (m): an active point's displacement
         along the terrain tangent from its position at its domain's first node,
         ``|t . (p_c(q_k) - p_c(q_first))| <= slip_band``, at every node of the
-        domain (:class:`~amber_opt.nlp.blocks.contact.ContactSlip`). None (the
-        default): no such rows, a stance point is held by its velocity band and
-        acceleration rows only. Why one would want it: on stairs -0.1 a
+        domain (:class:`~amber_opt.nlp.blocks.contact.ContactSlip`). None: no
+        such rows, a stance point is held by its velocity band and acceleration
+        rows only (the default up to version 0.7.2). Why: on stairs -0.1 a
         re-solved run had its stance toe 2.2 mm off tangentially at the
         midpoint node of D2's last interval (0.1 mm at the interval ends), the
         velocity band holding at every node: the Hermite-Simpson midpoint of a
         fast-rotating foot does not keep a point fixed that is fixed at the
-        interval's ends (``verify``'s "active-point sliding" failures).
-        Screened at 1e-4 on 52 study runs (benchmarks/README.md, study,
-        "Where the stairs' sliding comes from"), not run as a study; off by
-        default.
+        interval's ends (``verify``'s "active-point sliding" failures, 12 of
+        the 24 failures of stairs -0.1's 200 runs under 0.7.2). Screened at
+        1e-4 on 52 study runs (benchmarks/README.md, study, "Where the stairs'
+        sliding comes from"); the default from version 0.8.0.
+    refine : int, default 2
+        Rounds of between-node refinement after the solve
+        (:mod:`amber_opt.nlp.refine`, done by :func:`amber_opt.solve.solve_gait`):
+        the between-node rows are evaluated at 31 fractions of every node
+        interval; where a point that must clear the terrain is below its bound
+        by more than ``refine_tol``, the samples per interval go from s to
+        2 s + 1, and where a stance point leaves its band between nodes,
+        ``band_between_nodes`` is switched on; the NLP so refined is solved
+        again from the gait. 0: no check, the gait of the first solve (the
+        default up to version 0.7.2). The default from version 0.8.0: the
+        converged gaits of the 0.7.2 study that failed ``verify`` between nodes
+        (a swing heel 0.16-0.94 mm below the surface, a stance point 0.3 %
+        past its band) verify after one or two rounds (benchmarks/README.md).
+        Iterations and time are summed over the rounds, the status is the last
+        solve's, and ``GaitResult.stats["refine"]`` records every round.
+    refine_tol : float, default 1e-5
+        How far (m) a dense sample may violate a between-node row before the
+        NLP is refined: the 10 um ``verify`` allows for sampling between nodes.
     sole_points : int, default 3
         On terrains that are not planar (stairs): points of each sole, evenly
         between heel and toe, kept above the surface at every node and, with
@@ -239,7 +257,9 @@ class Settings:
     band_between_nodes: bool = False
     stance_rows_between_nodes: bool = False
     sole_points: int = 3
-    slip_band: float | None = None
+    slip_band: float | None = 1e-4
+    refine: int = 2
+    refine_tol: float = 1e-5
 
     @classmethod
     def from_kwargs(cls, **kw) -> "Settings":
@@ -285,6 +305,11 @@ class Settings:
         v = self.slip_band
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 0.01):
             raise ValueError(f"slip_band: expected a distance in (0, 0.01) m or None, got {v!r}")
+        if isinstance(self.refine, bool) or not isinstance(self.refine, int) or not 0 <= self.refine <= 5:
+            raise ValueError(f"refine: expected a number of rounds in 0..5, got {self.refine!r}")
+        v = self.refine_tol
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 0.01:
+            raise ValueError(f"refine_tol: expected a distance in (0, 0.01) m, got {v!r}")
         if isinstance(self.sole_points, bool) or not isinstance(self.sole_points, int) or self.sole_points < 0:
             raise ValueError(f"sole_points: expected an integer >= 0, got {self.sole_points!r}")
         for name in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes", "cost_impacts"):

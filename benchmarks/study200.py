@@ -35,6 +35,12 @@ run this script from that version's tree, writing into the checkout::
     PYTHONPATH=. python benchmarks/study200.py --git-commit --out /path/to/checkout/benchmarks/results/study200
 
 (for the stairs: ``git archive`` of the 0.7.2 commit, ``--terrains stairs:-0.1,0.5 stairs:0.08,0.5``).
+
+Version 0.8.0 (commit c70e1e9: slip rows and between-node refinement by
+default) is a new NLP on every terrain, so its study is a new directory,
+``results/study200_v080/``, run from that commit's tree with
+``--out .../results/study200_v080`` and the below-bar terrains first
+(``--terrains stairs:-0.1,0.5 ramp:0.2 stairs:0.08,0.5 flat ramp:-0.1 ramp:-0.2 ramp:0.1``).
 """
 from __future__ import annotations
 

@@ -56,6 +56,27 @@ def optima(recs, cot_rtol=0.01, dur_tol=0.005):
     return sorted(groups, key=lambda g: min(x["cot"] for x in g))
 
 
+def refinement_table(sweeps) -> list:
+    """Between-node refinement per terrain (records with a ``refined`` count, version 0.8.0 on):
+    how many runs were solved again once or twice, and how those ended."""
+    lines = []
+    for name, r in sweeps.items():
+        recs = [x for x in r.records if x.get("refined") is not None]
+        if not recs:
+            continue
+        again = [x for x in recs if x["refined"] > 0]
+        once = sum(x["refined"] == 1 for x in again)
+        conv = [x for x in again if x["success"]]
+        lines.append(f"| {name} | {len(recs)} | {len(again)} ({once} once, {len(again) - once} twice) | "
+                     f"{len(conv)} | {sum(bool(x['verified']) for x in conv)} | {len(again) - len(conv)} |")
+    if not lines:
+        return []
+    return ["", "Between-node refinement (`Settings.refine`): runs whose converged gait failed the dense "
+            "between-node check and were solved again:", "",
+            "| terrain | runs with the field | solved again | then converged | then verified | "
+            "then failed (a run lost to refinement) |", "|---|---|---|---|---|---|"] + lines
+
+
 def variants_of(path):
     """COT variants of a stored gait (recomputed from its x through its own NLP)."""
     from amber_opt import GaitNLP, GaitResult
@@ -134,6 +155,7 @@ def main(argv=None):
     if not sweeps:
         print("no study stores yet")
         return
+    md += refinement_table(sweeps)
     md += ["", "## Table II: best verified gait per terrain beside the paper's", "",
            "| terrain | COT ours / paper | step time ours / paper (s) | speed (m/s) | dt per domain (s) |",
            "|---|---|---|---|---|"]

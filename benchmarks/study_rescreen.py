@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import json
 import sys
 import time
 from pathlib import Path
@@ -67,13 +66,12 @@ def main(argv=None):
     print(header(), flush=True)
     study = Path(a.study)
     r = load_sweep(study / "store" / slug(a.terrain))
-    recs = {json.loads(line)["index"]: json.loads(line)
-            for line in (study / f"{slug(a.terrain)}.jsonl").read_text().splitlines()}
+    recs = {x["index"]: x for x in r.records}
     terrain = parse_terrain(a.terrain)
     nodes, opts = tuple(r.params["nodes"]), dict(r.params["ipopt_options"])
     for i in idxs:
         if i not in recs:
-            p.error(f"runs: run {i} is not in {study / (slug(a.terrain) + '.jsonl')}")
+            p.error(f"runs: run {i} is not in the store {study / 'store' / slug(a.terrain)}")
         rec = recs[i]
         st = dict(r.params["settings"]); st.update(over)
         t0 = time.time()

@@ -225,7 +225,6 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         for k, st in enumerate(stages):
             kw = dict(settings); kw.update(st)
             stage_terrain = kw.pop("terrain", terrain)  # a stage may solve a softer terrain
-            kw.pop("refine", None)  # a preliminary stage hands its iterate on unrefined
             g, _ = _solve_single(stage_terrain, seed, nodes, x, ipopt_options, robot, guess, scaling, progress, kw)
             its += g.iterations; tim += g.solve_time
             recorded = {k_: (repr(v) if k_ == "terrain" else v) for k_, v in st.items()}
@@ -280,8 +279,9 @@ def _refine(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, s
 
 
 def _solve_single(terrain, seed, nodes, initial_guess, ipopt_options, robot, guess, scaling, progress,
-                  settings) -> GaitResult:
-    """One IPOPT solve of the NLP of ``settings`` on ``terrain``."""
+                  settings) -> tuple[GaitResult, GaitNLP]:
+    """One IPOPT solve of the NLP of ``settings`` on ``terrain``, unrefined (a
+    preliminary stage hands its iterate on as it is): the result and its NLP."""
     import cyipopt
 
     terrain = Flat() if terrain is None else terrain

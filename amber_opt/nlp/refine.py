@@ -8,7 +8,7 @@ converged gait can dip between those samples: a swing heel crossing a stair
 edge, a swing toe skimming a long interval, a stance point at the edge of its
 band at two nodes. This is the constraint-point side of mesh refinement in
 direct collocation: after a solve, the same rows are evaluated at
-``refine_samples`` fractions of every interval; where one fails by more than
+``REFINE_SAMPLES`` (31) fractions of every interval; where one fails by more than
 ``refine_tol``, the NLP is rebuilt with more samples (``2 s + 1``: the old
 fractions are kept) or, for a stance point, with its drift band between nodes
 (``band_between_nodes``), and solved again from the gait
@@ -27,7 +27,7 @@ What the dense check requires (its rows are the NLP's own, built with
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -73,9 +73,7 @@ def between_node_check(nlp, x, dense: int = REFINE_SAMPLES) -> BetweenNodeCheck:
     if isinstance(dense, bool) or not isinstance(dense, int) or dense < 1:
         raise ValueError(f"dense: expected an integer >= 1, got {dense!r}")
     s = nlp.settings
-    kw = s.as_dict()
-    kw.update(midpoint_samples=dense, band_between_nodes=True, midpoint_clearance=True)
-    kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in kw.items()}
+    kw = dict(asdict(s), midpoint_samples=dense, band_between_nodes=True, midpoint_clearance=True)
     chk = GaitNLP(nlp.terrain, nodes=nlp.nodes, robot=nlp.robot, sequence=nlp.seq, **kw)
     g = chk.constraints_all(np.asarray(x, float))
     cl, cu = chk.bounds_all()

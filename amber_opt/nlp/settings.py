@@ -136,7 +136,8 @@ class Settings:
         (:mod:`amber_opt.nlp.refine`, done by :func:`amber_opt.solve.solve_gait`):
         the between-node rows are evaluated at 31 fractions of every node
         interval; where a point that must clear the terrain is below its bound
-        by more than ``refine_tol``, the samples per interval go from s to
+        by more than ``band_position + refine_tol`` (a swinging point may graze
+        as deep as the contact band), the samples per interval go from s to
         2 s + 1, and where a stance point leaves its band between nodes,
         ``band_between_nodes`` is switched on; the NLP so refined is solved
         again from the gait. 0: no check, the gait of the first solve (the

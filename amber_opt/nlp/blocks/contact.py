@@ -202,13 +202,12 @@ class ContactSlip(Block):
 
     def bounds(self, sched, settings):
         """``+-slip_band`` where the point is active (but at its domain's first
-        node), free elsewhere."""
+        node), free elsewhere (the block exists only when ``slip_band`` is set)."""
         lo = np.full(sched.modes.shape, -INF)
         hi = np.full(sched.modes.shape, INF)
-        if settings.slip_band is not None:
-            act = np.zeros_like(sched.active)
-            act[self.g] = sched.active[self.g]
-            lo[act], hi[act] = -settings.slip_band, settings.slip_band
+        act = np.zeros_like(sched.active)
+        act[self.g] = sched.active[self.g]
+        lo[act], hi[act] = -settings.slip_band, settings.slip_band
         return lo.ravel(), hi.ravel()
 
     def values(self, E):

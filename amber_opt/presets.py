@@ -23,6 +23,8 @@ its Table II. Every choice, and where it comes from:
   best COT of seeds 0-3 is 0.0947 there against the paper's 0.096 (0.0588 at
   1.0 m, 0.1344 at 1.2 m; the curve is in benchmarks/README.md, "Table II
   under the paper preset"), then held on every terrain.
+* **hip_speed_min = None**: the paper's NLP has no margin on the hip's speed
+  (our default from version 0.9.0, a margin for walking the gait, is off).
 * Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
   contact rows, ...).
 
@@ -103,7 +105,7 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
         raise ValueError(f"timing: expected 'fixed' or 'cap', got {timing!r}")
     key = "fixed_durations" if timing == "fixed" else "max_durations"
     return {key: paper_durations(name), "min_duration": (0.0, 0.0, 0.0, 0.0),
-            "d_min": PAPER_D_MIN if d_min is None else float(d_min)}
+            "d_min": PAPER_D_MIN if d_min is None else float(d_min), "hip_speed_min": None}
 
 
 def apply_preset(preset, terrain, settings: dict) -> dict:

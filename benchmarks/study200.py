@@ -1,7 +1,7 @@
 """The paper's study at its scale: 200 random guesses on each Table II terrain.
 
     python benchmarks/study200.py [--n 200] [--chunk 20] [--terrains flat ramp:-0.2 ...] [--workers 2]
-        [--git-commit] [--best 3]
+        [--git-commit] [--best 3] [--out DIR] [--simulate STEPS]
 
 Each terrain is a resumable sweep (amber_opt.sweep, base seed 0, run i from
 guess seed run_seed(0, i), the defaults, the paper's nodes) stored without
@@ -41,6 +41,13 @@ default) is a new NLP on every terrain, so its study is a new directory,
 ``results/study200_v080/``, run from that commit's tree with
 ``--out .../results/study200_v080`` and the below-bar terrains first
 (``--terrains stairs:-0.1,0.5 ramp:0.2 stairs:0.08,0.5 flat ramp:-0.1 ramp:-0.2 ramp:0.1``).
+Its store refuses 0.9.0, so it resumes from a 0.8.0 tree (commit 80299c0 or
+any commit before the version bump).
+
+Version 0.9.0 (the hip-speed margin ``hip_speed_min=0.3`` and the controller
+gains kp 200 / kd 30 by default) is again a new NLP: its study goes into
+``results/study200_v090/`` with ``--simulate 20``, so that every converged
+run also records whether it walks 20 steps in MuJoCo and why it stopped.
 """
 from __future__ import annotations
 
@@ -119,6 +126,8 @@ def main(argv=None):
     p.add_argument("--git-commit", action="store_true", help="commit the study directory after every chunk")
     p.add_argument("--best", type=int, default=3, help="best verified gaits kept per finished terrain")
     p.add_argument("--out", default=None, help="study directory (default benchmarks/results/study200)")
+    p.add_argument("--simulate", type=int, default=0,
+                   help="also walk every converged gait this many steps in MuJoCo (sweep(simulate=N); default 0: off)")
     a = p.parse_args(argv)
     if a.out:
         globals()["OUT"] = Path(a.out).resolve()
@@ -134,15 +143,16 @@ def main(argv=None):
             n = min(a.n, n + a.chunk)
             t0 = time.time()
             r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False,
-                      nodes=nodes)
+                      nodes=nodes, simulate=a.simulate)
             write_records(name, r)
             if r.solved_now:
                 with (OUT / "chunks.jsonl").open("a") as fh:
                     fh.write(json.dumps(dict(terrain=name, n=n, solved_now=r.solved_now, wall=time.time() - t0,
                                              workers=a.workers, date=time.strftime("%Y-%m-%d %H:%M:%S"))) + "\n")
             ok = r.converged
+            walked = f", {len(r.walking)} walked {a.simulate} steps" if a.simulate else ""
             print(f"{name}: {n}/{a.n} runs ({r.solved_now} solved now in {time.time() - t0:.0f} s), "
-                  f"{len(ok)} converged, {len(r.verified)} verified, best COT "
+                  f"{len(ok)} converged, {len(r.verified)} verified{walked}, best COT "
                   f"{min((x['cot'] for x in r.verified), default=float('nan')):.4f}", flush=True)
             if a.git_commit and r.solved_now:
                 git_commit(f"study200: {name} {n}/{a.n} runs ({len(ok)} converged, {len(r.verified)} verified)")

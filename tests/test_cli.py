@@ -22,7 +22,7 @@ def test_summary():
 
 def test_solve_writes_gait_and_plot(tmp_path):
     out, png = tmp_path / "g.npz", tmp_path / "g.png"
-    r = run("solve", "--terrain", "flat", "--seed", "6", "--nodes", "9,9,9,3", "--out", str(out), "--plot", str(png))
+    r = run("solve", "--terrain", "flat", "--seed", "0", "--nodes", "9,9,9,3", "--out", str(out), "--plot", str(png))
     assert r.returncode == 0, r.stdout + r.stderr
     assert out.exists() and "COT" in r.stdout and png.stat().st_size > 5000
 

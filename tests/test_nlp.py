@@ -5,6 +5,7 @@ import scipy.sparse as sp
 
 from amber_opt import Flat, GaitNLP, Ramp, Stairs
 from amber_opt.hybrid import ACTIVE, GUARD, INACTIVE, forefoot_walking
+from amber_opt.nlp.settings import HIP_SPEED_MIN
 from fd import FD_TOL, jac_fd, step
 
 SMALL = (3, 3, 3, 3)
@@ -373,11 +374,13 @@ def test_swing_clearance_bounds_the_mid_swing_distance_rows_only():
 def test_hip_speed_min_bounds_the_hip_speed_only():
     """hip_speed_min raises the lower bound of the hip's vx at every node and nothing else;
     a value outside (-base_speed, base_speed) is refused, naming the field."""
-    base = GaitNLP(Flat(), nodes=SMALL)
+    base = GaitNLP(Flat(), nodes=SMALL, hip_speed_min=None)
     m = GaitNLP(Flat(), nodes=SMALL, hip_speed_min=0.2)
+    default = GaitNLP(Flat(), nodes=SMALL)  # the margin is on by default (0.9.0): HIP_SPEED_MIN
     L = base.layout
     vx = L.idx(L.sl_v)[:, 0]
     assert np.all(m.lb[vx] == 0.2) and np.all(base.lb[vx] == -base.settings.base_speed)
+    assert HIP_SPEED_MIN == 0.3 and np.all(default.lb[vx] == HIP_SPEED_MIN)
     other = np.ones(L.n, bool); other[vx] = False
     assert np.array_equal(m.lb[other], base.lb[other]) and np.array_equal(m.ub, base.ub)
     assert m.m == base.m

@@ -20,6 +20,7 @@ def test_resolve_per_terrain_and_explicit_settings_win():
     s = resolve_preset("paper", Stairs(0.08, 0.5))
     assert s["fixed_durations"] == paper_durations("stairs:0.08,0.5")
     assert s["min_duration"] == (0.0, 0.0, 0.0, 0.0) and s["d_min"] == PAPER_D_MIN
+    assert s["hip_speed_min"] is None  # the paper's NLP: no margin on the hip's speed
     assert resolve_preset(None, Flat()) == {}
     assert resolve_preset("paper", Ramp(-0.2), timing="cap")["max_durations"] == paper_durations("ramp:-0.2")
     assert apply_preset("paper", Flat(), dict(d_min=0.5, mu=0.8))["d_min"] == 0.5

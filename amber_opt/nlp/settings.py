@@ -10,6 +10,9 @@ TRANSCRIPTIONS = ("endpoint", "literal", "index1")
 # (stairs: terrains with step_height != 0, their planar stand-in included)
 MIDPOINT_SAMPLES_PLANAR = 5
 MIDPOINT_SAMPLES_STAIRS = 9
+#: default lower bound on the hip's forward speed (m/s), a margin for walking the gait
+#: (version 0.9.0; None, the paper's NLP, up to 0.8.0)
+HIP_SPEED_MIN = 0.3
 
 
 @dataclass
@@ -175,11 +178,18 @@ class Settings:
         Bound on the normal speed of a striking point just before its impact
         (m/s): gamma_n >= -touchdown_speed at its guard node. None: only the
         paper's gamma_n <= 0 (and ``gamma_max``). A margin for walking the gait.
-    hip_speed_min : float or None, default None
+    hip_speed_min : float or None, default :data:`HIP_SPEED_MIN` (0.3)
         Lower bound on the hip's forward speed vx at every node (m/s): the hip
         never stops or steps back, so its progress is a valid phase for a
-        controller that follows it. None: only ``base_speed``. A margin for
-        walking the gait, not in the paper (measured in benchmarks/README.md).
+        controller that follows it, and a push backwards (5 N s takes 0.18 m/s
+        from AMBER 3) does not stall it over its heel. None: only
+        ``base_speed`` (the paper's NLP; the default up to version 0.8.0).
+        A margin for walking the gait, not in the paper; the default from
+        version 0.9.0. Measured on flat seeds 0-19 (benchmarks/README.md,
+        "Gaits that walk"): 19 of 20 gaits walk 20 steps and survive pushes of
+        +-5 N s and torso mass +-10 % with the default controller, against 12
+        of 19 without it, at a median COT of 0.081 against 0.064. 0.3 m/s is
+        about a third of the flat gaits' mean speed; 0.4 did no better.
     swing_clearance : float, default 0.0
         Least terrain distance (m) of the swinging foot's points in the middle
         third (by nodes) of its swing, the nodes at which that foot has no
@@ -239,7 +249,7 @@ class Settings:
     torque_max: float | None = None
     torque_headroom: float = 0.0
     touchdown_speed: float | None = None
-    hip_speed_min: float | None = None
+    hip_speed_min: float | None = HIP_SPEED_MIN
     normal_force_min: float = 0.0
     swing_clearance: float = 0.0
     cost_impacts: bool = False

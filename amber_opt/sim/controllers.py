@@ -56,10 +56,15 @@ class OutputController:
     Ramp(-0.2) gaits of the Table II runs (20 steps each): w_ff 0.1 walks all
     three; 0.03 and 1e-3 walk flat only (the computed forces ask more
     friction than the slope gives), 0.3 falls on the ramps after 5-9 steps.
+    Gains kp 200, kd 30 (version 0.9.0; 150 and 25 before, the same damping
+    ratio, about 1.1): on the 20 flat gaits of seeds 0-19 with the plan's hip
+    speed margin, 19 survive pushes of +-5 N s and torso mass +-10 % against
+    15 with kp 150; kp 250 did as well there but lost a steep-descent gait
+    that kp 150 and 200 walk (benchmarks/README.md, "Gaits that walk").
     """
 
-    kp: float = 150.0
-    kd: float = 25.0
+    kp: float = 200.0
+    kd: float = 30.0
     w_pitch: float = 10.0
     w_ff: float = 0.1
     pin_actual: bool = False

@@ -187,9 +187,10 @@ class Settings:
         A margin for walking the gait, not in the paper; the default from
         version 0.9.0. Measured on flat seeds 0-19 (benchmarks/README.md,
         "Gaits that walk"): 19 of 20 gaits walk 20 steps and survive pushes of
-        +-5 N s and torso mass +-10 % with the default controller, against 12
-        of 19 without it, at a median COT of 0.081 against 0.064. 0.3 m/s is
-        about a third of the flat gaits' mean speed; 0.4 did no better.
+        +-5 N s and torso mass +-10 % with the default controller, against 15
+        of 19 without it (12 of 19 with 0.8.0's kp 150), at a median COT of
+        0.081 against 0.064. 0.3 m/s is about a third of the flat gaits' mean
+        speed; 0.4 did no better.
     swing_clearance : float, default 0.0
         Least terrain distance (m) of the swinging foot's points in the middle
         third (by nodes) of its swing, the nodes at which that foot has no

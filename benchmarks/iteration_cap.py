@@ -58,7 +58,11 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--caps", type=int, nargs="*", default=[400, 500, 600, 800])
     p.add_argument("--out", default=str(HERE / "results" / "iteration_cap.txt"))
+    p.add_argument("--study", default=None, help="study directory (default results/study200, the study of "
+                   "record; results/iteration_cap.txt was made from version 0.7.2's, now results/study200_v072)")
     a = p.parse_args(argv)
+    if a.study:
+        globals()["STUDY"] = Path(a.study).resolve()
     text = (header() + "\n\n" + table(a.caps) + "\n\n(stairs: iterations and the cap over both stages summed, "
             "an approximation; see the docstring)\n")
     print(text)

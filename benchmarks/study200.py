@@ -21,33 +21,30 @@ Table II, the paper's statements, how many guesses a user needs, local
 optima) is ``benchmarks/study200_report.py``.
 
 Version pin: a store records the package version it was made with, and a
-sweep refuses to resume it under another (``StoreMismatch``). The flat and
-ramp stores are version 0.5.0 (commit 3de8562); the two stairs stores are
-version 0.7.2 (the commit that set it), whose stairs default of 9
-between-node samples in every stage (5 in 0.5.0) fixes the swing heel's dip
-at stair edges (the planar terrains' NLP is the same in both). Superseded
-stairs runs are kept: 0.5.0's in ``results/study200_v050_stairs/``, 0.7.0's
-(5 samples on the stand-in, 9 on the stairs) in ``results/study200_v070_stairs/``.
-To resume a store after a version change,
-run this script from that version's tree, writing into the checkout::
+sweep refuses to resume it under another (``StoreMismatch``); to resume a
+store after a version change, run this script from that version's tree,
+writing into the checkout::
 
-    mkdir -p /tmp/tree05 && git archive 3de8562 | tar xf - -C /tmp/tree05 && cd /tmp/tree05 && \
-    PYTHONPATH=. python benchmarks/study200.py --git-commit --out /path/to/checkout/benchmarks/results/study200
+    mkdir -p /tmp/tree && git archive <commit> | tar xf - -C /tmp/tree && \
+    PYTHONPATH=/tmp/tree python /tmp/tree/benchmarks/study200.py --git-commit \
+        --out /path/to/checkout/benchmarks/results/<study dir>
 
-(for the stairs: ``git archive`` of the 0.7.2 commit, ``--terrains stairs:-0.1,0.5 stairs:0.08,0.5``).
+The studies in ``results/``:
 
-Version 0.8.0 (commit c70e1e9: slip rows and between-node refinement by
-default) is a new NLP on every terrain, so its study is a new directory,
-``results/study200_v080/``, run from that commit's tree with
-``--out .../results/study200_v080`` and the below-bar terrains first
-(``--terrains stairs:-0.1,0.5 ramp:0.2 stairs:0.08,0.5 flat ramp:-0.1 ramp:-0.2 ramp:0.1``).
-Its store refuses 0.9.0, so it resumes from a 0.8.0 tree (commit 80299c0 or
-any commit before the version bump).
-
-Version 0.9.0 (the hip-speed margin ``hip_speed_min=0.3`` and the controller
-gains kp 200 / kd 30 by default) is again a new NLP: its study goes into
-``results/study200_v090/`` with ``--simulate 20``, so that every converged
-run also records whether it walks 20 steps in MuJoCo and why it stopped.
+* ``study200/``: version 0.8.0 (slip rows and between-node refinement by
+  default; commits c70e1e9 to 89cb578), the study of record, 200 runs on all
+  seven terrains. It was run as ``study200_v080/`` with the below-bar
+  terrains first (``--terrains stairs:-0.1,0.5 ramp:0.2 stairs:0.08,0.5 flat
+  ramp:-0.1 ramp:-0.2 ramp:0.1``).
+* ``study200_v072/``: the first complete study (flat and ramps version 0.5.0,
+  commit 3de8562; stairs version 0.7.2, 9 between-node samples on the
+  stairs in every stage). Superseded stairs attempts: 0.5.0's in
+  ``study200_v050_stairs/``, 0.7.0's in ``study200_v070_stairs/``.
+* ``study200_v090/``: version 0.9.0 (the hip-speed margin
+  ``hip_speed_min=0.3`` and the controller gains kp 200 / kd 30 by default),
+  run with ``--simulate 20`` so that every converged run also records whether
+  it walks 20 steps in MuJoCo and why it stopped; in pieces (``--n 40`` /
+  ``--n 20`` first, ``--best 0`` until a terrain has its 200).
 """
 from __future__ import annotations
 

@@ -77,6 +77,39 @@ def refinement_table(sweeps) -> list:
             "then failed (a run lost to refinement) |", "|---|---|---|---|---|---|"] + lines
 
 
+def walking_table(sweeps) -> list:
+    """Per terrain of a study made with ``--simulate N`` (records with ``walks``): how many converged
+    and verified runs walked N steps in MuJoCo, whether the best verified gait is among them, the best
+    walking gait (its COT and its rank among the verified), and why the others stopped."""
+    lines = []
+    for name, r in sweeps.items():
+        steps = r.params.get("simulate")
+        if not steps:
+            continue
+        ver = sorted(r.verified, key=lambda x: x["cot"])
+        walk = [x for x in ver if x.get("walks")]
+        reasons: dict = {}
+        for x in ver:
+            if not x.get("walks"):
+                why = (x.get("sim_reason") or "?").split(" (")[0]
+                why = "hip collapsed" if why.startswith("hip ") else ("torso pitch" if "pitch" in why else why)
+                reasons[why] = reasons.get(why, 0) + 1
+        best = ver[0] if ver else None
+        bw = walk[0] if walk else None
+        rank = ver.index(bw) + 1 if bw else None
+        lines.append(f"| {name} | {steps} | {len(r.converged)} | {len(ver)} | {len(walk)}/{len(ver)} "
+                     f"({100 * len(walk) / max(1, len(ver)):.0f} %) | "
+                     + ("-" if best is None else f"{best['cot']:.4f} ({'walks' if best.get('walks') else 'falls'})")
+                     + " | " + ("none" if bw is None else f"{bw['cot']:.4f} (rank {rank}, run {bw['index']})")
+                     + " | " + (", ".join(f"{k} {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))
+                                or "-") + " |")
+    if not lines:
+        return []
+    return ["", "## Walking in MuJoCo (`simulate=N`: every converged run walked N steps, default controller)", "",
+            "| terrain | steps | converged | verified | verified that walk | best verified COT | best walking COT "
+            "(rank among verified) | why the others stopped |", "|---|---|---|---|---|---|---|---|"] + lines
+
+
 def variants_of(path):
     """COT variants of a stored gait (recomputed from its x through its own NLP)."""
     from amber_opt import GaitNLP, GaitResult
@@ -156,6 +189,7 @@ def main(argv=None):
         print("no study stores yet")
         return
     md += refinement_table(sweeps)
+    md += walking_table(sweeps)
     md += ["", "## Table II: best verified gait per terrain beside the paper's", "",
            "| terrain | COT ours / paper | step time ours / paper (s) | speed (m/s) | dt per domain (s) |",
            "|---|---|---|---|---|"]
@@ -233,6 +267,8 @@ def main(argv=None):
                       f"{row['k90'] if row['k90'] else '> ' + str(a.kmax)} |")
     md += ["", "(bootstrap over the runs, 90 % intervals in brackets; a run that did not converge or did not "
            "verify counts as a miss)", "", "## Distinct local optima", ""] + opt_lines
+    if len(sweeps) == len(PAPER) and len({r.n for r in sweeps.values()}) == 1:  # every terrain at the same n
+        md[0] = f"# The study at the paper's scale ({next(iter(sweeps.values())).n} runs on each terrain)"
     (OUT / "report.md").write_text("\n".join(md) + "\n")
     plots.cot_histogram(sweeps, out=OUT / "fig6.png", paper_best={k: v[0] for k, v in PAPER.items()})
     plt = plots.pyplot()

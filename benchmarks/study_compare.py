@@ -1,6 +1,6 @@
 """Two studies of the same guesses side by side, run by run (the same run index is the same seed).
 
-    python benchmarks/study_compare.py [--old results/study200] [--new results/study200_v080]
+    python benchmarks/study_compare.py [--old results/study200_v072] [--new results/study200]
 
 Per terrain, over the runs both stores hold: converged, verified of converged,
 iteration caps, median solve time, median COT of the runs converged in both,
@@ -47,8 +47,8 @@ def main(argv=None):
     from amber_opt.study import PAPER, slug
     from amber_opt.sweep import load_sweep
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--old", default=str(HERE / "results" / "study200"))
-    p.add_argument("--new", default=str(HERE / "results" / "study200_v080"))
+    p.add_argument("--old", default=str(HERE / "results" / "study200_v072"))
+    p.add_argument("--new", default=str(HERE / "results" / "study200"))
     a = p.parse_args(argv)
     print(header())
     print("| terrain | runs in both | converged old / new | verified of converged old / new | iteration caps "

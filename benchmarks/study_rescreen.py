@@ -10,6 +10,10 @@ each KEY=VALUE a setting override (a Python literal: ``slip_band=1e-4``,
 nodes, IPOPT options, guess kind and settings, the overrides on top; its
 status, iterations, COT (beside the record's) and time are printed, and the
 checks of ``verify`` that fail (with penetration, drift and sliding always).
+``--preset P`` solves with a named preset on top (``walk``: the toe-roll cap);
+``--walk N`` also walks every converged gait N steps in MuJoCo (``walk_test``);
+``--jsonl FILE`` appends one JSON line per run (status, COT beside the record's,
+durations, verified, and the walk report).
 
 ``--by-hand``: when a converged run fails ``verify``, solve it again from its
 gait with 2 s + 1 between-node samples (and ``band_between_nodes`` when it
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import json
 import sys
 import time
 from pathlib import Path
@@ -45,6 +50,9 @@ def main(argv=None):
     p.add_argument("--study", default=str(HERE / "results" / "study200"))
     p.add_argument("--by-hand", action="store_true")
     p.add_argument("--warm", default=None, help="IPOPT options of the by-hand refinement solve (a dict literal)")
+    p.add_argument("--preset", default=None, help="a named preset on top of the store's settings (e.g. walk)")
+    p.add_argument("--walk", type=int, default=0, help="also walk every converged gait this many steps in MuJoCo")
+    p.add_argument("--jsonl", default=None, help="append one JSON line per run to this file")
     a = p.parse_args(argv)
     single_thread_env()
     from amber_opt import solve_gait, verify
@@ -75,12 +83,25 @@ def main(argv=None):
         rec = recs[i]
         st = dict(r.params["settings"]); st.update(over)
         t0 = time.time()
-        g = solve_gait(terrain, seed=rec["seed"], nodes=nodes, ipopt_options=opts, guess=r.params["guess"], **st)
+        g = solve_gait(terrain, seed=rec["seed"], nodes=nodes, ipopt_options=opts, guess=r.params["guess"],
+                       preset=a.preset, **st)
         rep = verify(g) if g.success else None
+        row = dict(terrain=a.terrain, run=i, seed=rec["seed"], overrides=over, preset=a.preset,
+                   study_cot=rec["cot"], study_sim_steps=rec.get("sim_steps"), success=bool(g.success),
+                   status=g.status, cot=float(g.cot), wall=time.time() - t0,  # solve and verify
+                   durations=[float(d) for d in g.durations], verified=None if rep is None else bool(rep.ok))
         rounds = [x["refined"] for x in g.stats.get("refine", [])]
         print(f"run {i} over {over}: {g.status} it {g.iterations} cot {g.cot:.4f} (record {rec['cot']:.4f}) "
               f"{time.time() - t0:.0f} s verified {rep.ok if rep else None}"
               + (f" refine checks {rounds}" if rounds else ""), flush=True)
+        if a.walk and g.success:
+            from amber_opt.sim.validate import walk_test
+            row.update(walk_test(g, steps=a.walk).as_record())
+            print(f"  walked {a.walk} steps: {row['walks']} ({row['sim_steps']}/{a.walk}) {row['sim_reason']}",
+                  flush=True)
+        if a.jsonl:
+            with open(a.jsonl, "a") as fh:
+                fh.write(json.dumps(row) + "\n")
         if rep is None:
             continue
         show(rep)

@@ -123,6 +123,8 @@ def main(argv=None):
     p.add_argument("--git-commit", action="store_true", help="commit the study directory after every chunk")
     p.add_argument("--best", type=int, default=3, help="best verified gaits kept per finished terrain")
     p.add_argument("--out", default=None, help="study directory (default benchmarks/results/study200)")
+    p.add_argument("--preset", default=None, help="a named preset for every run (amber_opt.presets, e.g. walk); "
+                   "a store records it and refuses another")
     p.add_argument("--simulate", type=int, default=0,
                    help="also walk every converged gait this many steps in MuJoCo (sweep(simulate=N); default 0: off)")
     a = p.parse_args(argv)
@@ -140,7 +142,7 @@ def main(argv=None):
             n = min(a.n, n + a.chunk)
             t0 = time.time()
             r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False,
-                      nodes=nodes, simulate=a.simulate)
+                      nodes=nodes, simulate=a.simulate, preset=a.preset)
             write_records(name, r)
             if r.solved_now:
                 with (OUT / "chunks.jsonl").open("a") as fh:

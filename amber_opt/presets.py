@@ -23,25 +23,31 @@ its Table II. Every choice, and where it comes from:
   best COT of seeds 0-3 is 0.0947 there against the paper's 0.096 (0.0588 at
   1.0 m, 0.1344 at 1.2 m; the curve is in benchmarks/README.md, "Table II
   under the paper preset"), then held on every terrain.
-* **hip_speed_min = None**: the paper's NLP has no margin on the hip's speed
-  (our default from version 0.9.0, a margin for walking the gait, is off).
+* **hip_speed_min = None, toe_roll_max = None**: the paper's NLP has no
+  margin on the hip's speed nor a cap on the toe roll (our defaults from
+  versions 0.9.0 and 0.10.0, margins for walking the gait, are off; the fixed
+  D2 of 0.54 s would conflict with the cap).
 * Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
   contact rows, ...).
 
 Only the seven Table II terrains have a "paper" timing; another terrain is
 refused with an error naming it.
 
-``"walk"``: margins for walking the gait in simulation (the walking issue),
-on any terrain. Not the paper's. Every choice, and where it comes from:
+``"walk"``: the margins for walking the gait in simulation (the walking
+issue), on any terrain, set explicitly so that the preset keeps meaning them
+whatever the defaults become. Not the paper's. Every choice:
 
-* **The toe roll (D2, single support on the stance toe) lasts at most**
-  :data:`WALK_TOE_ROLL_MAX` = 0.3 s (``max_durations``). The COT-optimal
-  ascents roll on the toe for 0.7-1.2 s, where the robot is an inverted
-  pendulum on a point that no joint torque can push, and the hip slows to a
-  stop or steps back in the plan itself; in simulation they stall there and
-  fall back down the slope. The figures (Ramp(0.2), Stairs(0.08), flat, with
-  and without the cap) are in benchmarks/README.md, "Gaits that walk".
-* Everything else: our defaults.
+* **The toe roll lasts at most** :data:`WALK_TOE_ROLL_MAX` = 0.3 s
+  (``toe_roll_max``; the default from version 0.10.0, the preset's only
+  setting in 0.9.0, when it was written as ``max_durations`` of D2). The
+  COT-optimal ascents roll on the toe for 0.7-1.2 s, where the robot is an
+  inverted pendulum on a point that no joint torque can push, and the hip
+  slows to a stop or steps back in the plan itself; in simulation they stall
+  there and fall back down the slope.
+* **The hip keeps moving forward**: ``hip_speed_min`` = 0.3 m/s (the default
+  from version 0.9.0).
+* Everything else: our defaults. The figures (Ramp(0.2), Stairs(0.08), flat,
+  with and without the cap) are in benchmarks/README.md, "Gaits that walk".
 """
 from __future__ import annotations
 
@@ -54,9 +60,9 @@ PAPER_D_MIN = 1.1
 #: "fixed" (durations fixed) or "cap" (durations at most the paper's)
 PAPER_TIMING = "fixed"
 
-#: longest toe roll (D2, s) of the "walk" preset
+#: longest toe roll (s) of the "walk" preset (the default ``toe_roll_max`` from version 0.10.0)
 WALK_TOE_ROLL_MAX = 0.3
-#: index of the toe-roll domain in the contact sequence (Fig. 2: D1 flat foot, D2 toe roll, ...)
+#: index of the toe-roll domain in the default contact sequence (Fig. 2: D1 flat foot, D2 toe roll, ...)
 TOE_ROLL_DOMAIN = 1
 
 PRESETS = ("paper", "walk")
@@ -93,9 +99,8 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
         if timing is not None or d_min is not None:
             raise ValueError(f"preset: 'walk' takes no timing or d_min (those are the 'paper' preset's), "
                              f"got timing={timing!r}, d_min={d_min!r}")
-        caps = [None] * 4
-        caps[TOE_ROLL_DOMAIN] = WALK_TOE_ROLL_MAX
-        return {"max_durations": tuple(caps)}
+        from .nlp.settings import HIP_SPEED_MIN
+        return {"toe_roll_max": WALK_TOE_ROLL_MAX, "hip_speed_min": HIP_SPEED_MIN}
     name = table2_name(terrain)
     if name is None:
         raise ValueError(f"preset: 'paper' has Table II timing for the paper's seven terrains only, "
@@ -105,7 +110,8 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
         raise ValueError(f"timing: expected 'fixed' or 'cap', got {timing!r}")
     key = "fixed_durations" if timing == "fixed" else "max_durations"
     return {key: paper_durations(name), "min_duration": (0.0, 0.0, 0.0, 0.0),
-            "d_min": PAPER_D_MIN if d_min is None else float(d_min), "hip_speed_min": None}
+            "d_min": PAPER_D_MIN if d_min is None else float(d_min), "hip_speed_min": None,
+            "toe_roll_max": None}
 
 
 def apply_preset(preset, terrain, settings: dict) -> dict:

@@ -5,9 +5,9 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-SMALL = (9, 9, 9, 3)     # a converged, verified gait: seed 3 converges here in 248 iterations (measured, 0.9.0 defaults;
-#                          seeds 0-5 and 7 converge and verify, seed 6, the seed before 0.9.0, reaches the cap;
-#                          from seed 3 the (13, 13, 13, 5) problem converges in 109, from seed 0 it reaches the cap)
+SMALL = (9, 9, 9, 3)     # a converged, verified gait: seed 3 converges and verifies here (measured, 0.10.0 defaults;
+#                          seeds 0, 1, 3, 4, 5, 7 converge and verify, seeds 2 and 6 reach the cap; under 0.9.0 seeds
+#                          0-5 and 7 converged; from seed 3 the (13, 13, 13, 5) problem converged in 109 under 0.9.0)
 
 
 @pytest.fixture(scope="session")

@@ -91,7 +91,7 @@ def test_solve_walk_preset_records_its_cap(tmp_path):
     r = run("solve", "--preset", "walk", "--nodes", "5,5,5,3", "--ipopt", "max_iter=5", "--out", str(out))
     assert r.returncode in (0, 1) and out.exists(), r.stdout + r.stderr
     g = GaitResult.load(out)
-    assert list(g.settings["max_durations"]) == [None, WALK_TOE_ROLL_MAX, None, None]
+    assert g.settings["toe_roll_max"] == WALK_TOE_ROLL_MAX and g.settings["hip_speed_min"] == 0.3
     assert g.stats["preset"] == "walk"
 
 

@@ -36,7 +36,7 @@ def test_fixed_and_max_durations_are_dt_bounds():
     L = nlp.layout
     intervals = np.array([(M - 1) // 2 for M in L.nodes])
     assert np.allclose(nlp.lb[L.dt_idx] * intervals, D) and np.array_equal(nlp.lb[L.dt_idx], nlp.ub[L.dt_idx])
-    cap = GaitNLP(Flat(), nodes=SMALL, max_durations=(0.4, None, 0.2, None))
+    cap = GaitNLP(Flat(), nodes=SMALL, max_durations=(0.4, None, 0.2, None), toe_roll_max=None)
     assert cap.ub[L.dt_idx[0]] == pytest.approx(0.2) and cap.ub[L.dt_idx[2]] == pytest.approx(0.1)
     assert cap.ub[L.dt_idx[1]] == 0.5 and cap.lb[L.dt_idx[0]] == pytest.approx(0.025)
     with pytest.raises(ValueError, match="fixed_durations"):
@@ -55,20 +55,42 @@ def test_solve_with_the_paper_preset_keeps_its_durations():
     assert g.settings["d_min"] == PAPER_D_MIN and g.stats["preset"] == "paper"
 
 
-def test_walk_preset_caps_the_toe_roll_only():
-    """preset "walk": on any terrain, D2 (the toe roll) at most WALK_TOE_ROLL_MAX, nothing else;
-    the NLP bounds that domain's dt only, and explicit settings win."""
-    from amber_opt.presets import TOE_ROLL_DOMAIN, WALK_TOE_ROLL_MAX
-    s = resolve_preset("walk", Ramp(0.05))   # not a Table II terrain: fine for "walk"
-    assert s == {"max_durations": (None, WALK_TOE_ROLL_MAX, None, None)} and TOE_ROLL_DOMAIN == 1
-    base = GaitNLP(Flat(), nodes=SMALL)
-    nlp = GaitNLP(Flat(), nodes=SMALL, **resolve_preset("walk", Flat()))
-    L = base.layout
-    dt = np.array(L.dt_idx)
+def test_toe_roll_max_caps_the_single_toe_domains_only():
+    """toe_roll_max (default 0.3 s): the dt of D2 (single support on the stance toe, Fig. 2) and of
+    no other domain is capped; None lifts it; max_durations and the cap combine by the smaller;
+    fixed_durations win; the paper preset turns it off."""
+    from amber_opt.hybrid import forefoot_walking
+    from amber_opt.nlp.settings import TOE_ROLL_MAX
+    from amber_opt.nlp.variables import is_toe_roll
+    base = GaitNLP(Flat(), nodes=SMALL, toe_roll_max=None)
+    nlp = GaitNLP(Flat(), nodes=SMALL)
+    dt = np.array(base.layout.dt_idx)
     intervals = [(k - 1) // 2 for k in SMALL]
-    assert nlp.ub[dt[1]] == pytest.approx(WALK_TOE_ROLL_MAX / intervals[1])
-    other = np.ones(L.n, bool); other[dt[1]] = False
+    assert TOE_ROLL_MAX == 0.3 and nlp.settings.toe_roll_max == TOE_ROLL_MAX
+    assert nlp.ub[dt[1]] == pytest.approx(TOE_ROLL_MAX / intervals[1]) and base.ub[dt[1]] > nlp.ub[dt[1]]
+    other = np.ones(base.layout.n, bool); other[dt[1]] = False
     assert np.array_equal(nlp.ub[other], base.ub[other]) and np.array_equal(nlp.lb, base.lb)
-    assert apply_preset("walk", Flat(), dict(max_durations=None))["max_durations"] is None
+    both = GaitNLP(Flat(), nodes=SMALL, max_durations=(None, 0.2, None, None))
+    assert both.ub[dt[1]] == pytest.approx(0.2 / intervals[1])
+    wide = GaitNLP(Flat(), nodes=SMALL, max_durations=(None, 0.8, None, None))
+    assert wide.ub[dt[1]] == pytest.approx(TOE_ROLL_MAX / intervals[1])
+    fixed = GaitNLP(Flat(), nodes=SMALL, fixed_durations=(None, 0.5, None, None))
+    assert fixed.lb[dt[1]] == fixed.ub[dt[1]] == pytest.approx(0.5 / intervals[1])
+    assert [is_toe_roll(d) for d in forefoot_walking().domains] == [False, True, False, False]
+    assert resolve_preset("paper", Flat())["toe_roll_max"] is None
+    with pytest.raises(ValueError, match="toe_roll_max"):
+        GaitNLP(Flat(), nodes=SMALL, toe_roll_max=0.0)
+    with pytest.raises(ValueError, match="toe_roll_max"):
+        GaitNLP(Flat(), nodes=SMALL, min_duration=(0.05, 0.1, 0.05, 0.0), toe_roll_max=0.05)
+
+
+def test_walk_preset_sets_the_walking_margins():
+    """preset "walk": on any terrain, the toe-roll cap and the hip-speed margin, set explicitly
+    (so they hold whatever the defaults), and explicit settings win."""
+    from amber_opt.nlp.settings import HIP_SPEED_MIN
+    from amber_opt.presets import WALK_TOE_ROLL_MAX
+    s = resolve_preset("walk", Ramp(0.05))   # not a Table II terrain: fine for "walk"
+    assert s == {"toe_roll_max": WALK_TOE_ROLL_MAX, "hip_speed_min": HIP_SPEED_MIN}
+    assert apply_preset("walk", Flat(), dict(toe_roll_max=None))["toe_roll_max"] is None
     with pytest.raises(ValueError, match="timing or d_min"):
         resolve_preset("walk", Flat(), timing="cap")

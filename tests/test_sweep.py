@@ -17,8 +17,9 @@ TINY = (5, 5, 5, 3)
 # stop at the limit (they need 227-325); either way a deterministic record, 2-3 s a run.
 # These are tests of the sweep's machinery (store, resume, executors), so they keep the NLP
 # without the hip-speed margin (hip_speed_min=None, the default up to 0.8.0): with the margin
-# (0.9.0's default) no run of 0-5 converges at these nodes within 200 iterations (measured).
-FAST = dict(nodes=TINY, ipopt_options={"max_iter": 200}, progress=False, hip_speed_min=None)
+# (0.9.0's default) no run of 0-5 converges at these nodes within 200 iterations (measured); and
+# without the toe-roll cap (toe_roll_max=None, the default up to 0.9.0).
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 200}, progress=False, hip_speed_min=None, toe_roll_max=None)
 
 
 def _key(rec):

@@ -168,7 +168,9 @@ def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
     defaults (slip rows, between-node refinement) Ramp(0.2) seeds 0, 1, 2 converge and verify (1 and 2
     after refinement) and seeds 4 and 5 reach the iteration cap (seed 4 was this test's seed before).
     Under 0.9.0's hip-speed margin Ramp(0.2) seeds 1 and 5 of 0-5 converge and verify, the others
-    reach the cap (seed 0 was this test's seed before)."""
+    reach the cap (seed 0 was this test's seed before). Under 0.10.0's toe-roll cap on top, seeds 0,
+    1, 3, 4, 5 converge and verify, seed 2 reaches the cap; Stairs(0.08) seed 2 still converges and
+    verifies (measured)."""
     from amber_opt import solve_gait, verify
     g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0), **kw)
     assert g.success, g.summary()

@@ -13,6 +13,9 @@ MIDPOINT_SAMPLES_STAIRS = 9
 #: default lower bound on the hip's forward speed (m/s), a margin for walking the gait
 #: (version 0.9.0; None, the paper's NLP, up to 0.8.0)
 HIP_SPEED_MIN = 0.3
+#: default longest toe roll (s): a domain of single support on one toe point
+#: (Fig. 2's D2) lasts at most this (version 0.10.0; None, the paper's NLP, up to 0.9.0)
+TOE_ROLL_MAX = 0.3
 
 
 @dataclass
@@ -51,6 +54,17 @@ class Settings:
     max_durations : tuple of (float or None) or None, default None
         Cap the duration of domain n (s): ``dt_n <= D_n / intervals_n`` (the
         "cap" variant of the paper preset).
+    toe_roll_max : float or None, default :data:`TOE_ROLL_MAX` (0.3)
+        Longest toe roll (s): every domain whose only active contact point is
+        a toe (single support on the stance toe, Fig. 2's D2) lasts at most
+        this; with ``max_durations`` the smaller cap holds, and
+        ``fixed_durations`` wins over both. The COT-optimal ascents roll on
+        the toe for 0.7-1.2 s, an inverted pendulum on a point that no joint
+        torque can push; in simulation they stall there and roll back down
+        the slope. A margin for walking the gait, not in the paper; the
+        default from version 0.10.0 (the ``"walk"`` preset's cap in 0.9.0).
+        Measured in benchmarks/README.md, "Gaits that walk". None: no cap
+        (the paper's NLP; the ``"paper"`` preset).
     transcription : str, default "index1"
         Which contact rows are imposed (see :mod:`amber_opt.nlp.schedule`):
         ``"endpoint"`` (position and velocity at the ends of every
@@ -240,6 +254,7 @@ class Settings:
     dt_bounds: tuple = (1e-5, 0.5)
     fixed_durations: tuple | None = None
     max_durations: tuple | None = None
+    toe_roll_max: float | None = TOE_ROLL_MAX
     transcription: str = "index1"
     base_x: tuple = (-1.0, 3.0)
     base_z: tuple = (0.5, 1.1)
@@ -337,6 +352,10 @@ class Settings:
                 ok = False
             if not ok:
                 raise ValueError(f"{name}: expected a duration > 0 (s) or None per domain, got {val!r}")
+        v = self.toe_roll_max
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                              or not v > 0):
+            raise ValueError(f"toe_roll_max: expected a duration > 0 (s) or None, got {v!r}")
         h = self.torque_headroom
         if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h < 1.0:
             raise ValueError(f"torque_headroom: expected a share in [0, 1), got {h!r}")

@@ -29,6 +29,11 @@ class VariableBounds:
     d_lower: float
 
 
+def is_toe_roll(domain) -> bool:
+    """Whether ``domain`` is single support on one toe point (``toe_roll_max`` caps it)."""
+    return len(domain.active) == 1 and domain.active[0].endswith("toe")
+
+
 def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     """Bounds of every variable. ``L`` Layout, ``s`` Settings, ``sched`` the
     compiled ContactSchedule of the ContactSequence ``seq``."""
@@ -101,10 +106,12 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
         lb[k] = max(lo, s.min_duration[n] / intervals)
         ub[k] = hi
         if s.max_durations is not None and s.max_durations[n] is not None:
-            ub[k] = min(hi, float(s.max_durations[n]) / intervals)
+            ub[k] = min(ub[k], float(s.max_durations[n]) / intervals)
+        if s.toe_roll_max is not None and is_toe_roll(seq.domains[n]):  # a margin: the toe roll is short
+            ub[k] = min(ub[k], float(s.toe_roll_max) / intervals)
         if lb[k] >= ub[k]:
             raise ValueError(f"min_duration: domain {n + 1} needs dt >= {lb[k]:g}, above its upper bound {ub[k]:g} "
-                             "(dt_bounds[1] or max_durations)")
+                             "(dt_bounds[1], max_durations or toe_roll_max)")
     # --- impact impulses (Eq. 7): dF_n >= 0; the second point of a flat foot
     # takes no tangential impulse (its tangential velocity row is implied)
     for n, imp in enumerate(L.imp_idx):

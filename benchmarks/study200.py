@@ -1,7 +1,7 @@
 """The paper's study at its scale: 200 random guesses on each Table II terrain.
 
     python benchmarks/study200.py [--n 200] [--chunk 20] [--terrains flat ramp:-0.2 ...] [--workers 2]
-        [--git-commit] [--best 3] [--out DIR] [--simulate STEPS]
+        [--git-commit] [--best 3] [--out DIR] [--simulate STEPS] [--preset P] [--set KEY=VALUE ...]
 
 Each terrain is a resumable sweep (amber_opt.sweep, base seed 0, run i from
 guess seed run_seed(0, i), the defaults, the paper's nodes) stored without
@@ -44,11 +44,17 @@ The studies in ``results/``:
   ``hip_speed_min=0.3`` and the controller gains kp 200 / kd 30 by default),
   run with ``--simulate 20`` so that every converged run also records whether
   it walks 20 steps in MuJoCo and why it stopped; in pieces (``--n 40`` /
-  ``--n 20`` first, ``--best 0`` until a terrain has its 200).
+  ``--n 20`` first, ``--best 0`` until a terrain has its 200). ``study200_v090_walk/``:
+  the same under ``--preset walk`` (the toe-roll cap on top).
+* ``study200_v0100/``: version 0.10.0 (the toe-roll cap ``toe_roll_max=0.3`` by
+  default on top of the margin; the NLP of 0.9.0's walk preset), ``--simulate 20``,
+  in pieces like 0.9.0's. ``study200_v0100_td03/``: the same with ``--set
+  touchdown_speed=0.3``.
 """
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import subprocess
 import sys
@@ -125,6 +131,9 @@ def main(argv=None):
     p.add_argument("--out", default=None, help="study directory (default benchmarks/results/study200)")
     p.add_argument("--preset", default=None, help="a named preset for every run (amber_opt.presets, e.g. walk); "
                    "a store records it and refuses another")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="NLP setting overrides for every run (Python literals, e.g. touchdown_speed=0.3); "
+                   "a store records them and refuses others")
     p.add_argument("--simulate", type=int, default=0,
                    help="also walk every converged gait this many steps in MuJoCo (sweep(simulate=N); default 0: off)")
     a = p.parse_args(argv)
@@ -134,6 +143,15 @@ def main(argv=None):
     print(header(), flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
     nodes = tuple(int(k) for k in a.nodes.split(","))
+    overrides = {}
+    for kv in a.set:
+        key, sep, val = kv.partition("=")
+        if not sep:
+            p.error(f"--set: expected KEY=VALUE, got {kv!r}")
+        try:
+            overrides[key.strip()] = ast.literal_eval(val.strip())
+        except (ValueError, SyntaxError):
+            p.error(f"--set: {key.strip()}: not a Python literal: {val.strip()!r}")
     for name in a.terrains:
         terrain = parse_terrain(name)
         store = OUT / "store" / slug(name)
@@ -142,7 +160,7 @@ def main(argv=None):
             n = min(a.n, n + a.chunk)
             t0 = time.time()
             r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False,
-                      nodes=nodes, simulate=a.simulate, preset=a.preset)
+                      nodes=nodes, simulate=a.simulate, preset=a.preset, **overrides)
             write_records(name, r)
             if r.solved_now:
                 with (OUT / "chunks.jsonl").open("a") as fh:

@@ -62,8 +62,6 @@ PAPER_TIMING = "fixed"
 
 #: longest toe roll (s) of the "walk" preset (the default ``toe_roll_max`` from version 0.10.0)
 WALK_TOE_ROLL_MAX = 0.3
-#: index of the toe-roll domain in the default contact sequence (Fig. 2: D1 flat foot, D2 toe roll, ...)
-TOE_ROLL_DOMAIN = 1
 
 PRESETS = ("paper", "walk")
 

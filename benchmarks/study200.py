@@ -48,13 +48,11 @@ The studies in ``results/``:
   the same under ``--preset walk`` (the toe-roll cap on top).
 * ``study200_v0100/``: version 0.10.0 (the toe-roll cap ``toe_roll_max=0.3`` by
   default on top of the margin; the NLP of 0.9.0's walk preset), ``--simulate 20``,
-  in pieces like 0.9.0's. ``study200_v0100_td03/``: the same with ``--set
-  touchdown_speed=0.3``.
+  in pieces like 0.9.0's.
 """
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import subprocess
 import sys
@@ -62,7 +60,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import header, single_thread_env  # noqa: E402
+from _common import header, parse_kv, single_thread_env  # noqa: E402
 from amber_opt.study import slug  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -143,15 +141,10 @@ def main(argv=None):
     print(header(), flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
     nodes = tuple(int(k) for k in a.nodes.split(","))
-    overrides = {}
-    for kv in a.set:
-        key, sep, val = kv.partition("=")
-        if not sep:
-            p.error(f"--set: expected KEY=VALUE, got {kv!r}")
-        try:
-            overrides[key.strip()] = ast.literal_eval(val.strip())
-        except (ValueError, SyntaxError):
-            p.error(f"--set: {key.strip()}: not a Python literal: {val.strip()!r}")
+    try:
+        overrides = parse_kv(a.set)
+    except ValueError as e:
+        p.error(str(e))
     for name in a.terrains:
         terrain = parse_terrain(name)
         store = OUT / "store" / slug(name)

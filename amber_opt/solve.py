@@ -20,6 +20,7 @@ import traceback
 import numpy as np
 
 from .hermite_simpson import cost_of_transport, simpson_factors
+from .machine import machine_id
 from .model import RobotModel
 from .nlp import GaitNLP
 from .result import GaitResult
@@ -416,6 +417,7 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
         dt=np.array([D["dt"] for D in U]), seed=seed, terrain=nlp.terrain, nodes=tuple(nlp.nodes),
         total_mass=r.total_mass, x=x, t=np.concatenate(t_list), q=q, v=v, a=a, u=u, contact_forces=F,
         domain=np.concatenate(dom), settings=nlp.settings.as_dict(), ipopt_options=dict(ipopt_options or {}),
-        stats=dict(stats or {}, cot_variants=cot_variants(nlp, x)), durations=np.array(durations),
+        stats=dict(stats or {}, cot_variants=cot_variants(nlp, x), machine=machine_id()),
+        durations=np.array(durations),
         sequence=nlp.seq.to_dict(),
         robot_spec=dict(r.spec) if r.spec else None)

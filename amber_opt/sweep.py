@@ -51,7 +51,7 @@ from .terrain import as_terrain, terrain_from_repr
 #: the fields of every per-run record (public: SweepResult.table() rows)
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
                  "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
-                 "walks", "sim_steps", "sim_reason", "sim_saturation", "refined")
+                 "walks", "sim_steps", "sim_reason", "sim_saturation", "refined", "machine")
 
 DEFAULT_WALL_TIME = 300.0
 
@@ -101,13 +101,14 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
     ``sim_reason``, ``sim_saturation``: the closed-loop result of a sweep with
     ``simulate=N`` (None otherwise, and for runs that did not converge);
     ``refined``: how many times between-node refinement solved the run again
-    (``Settings.refine``; None when it was off)."""
+    (``Settings.refine``; None when it was off); ``machine``: where the run was solved
+    (:func:`amber_opt.machine.machine_id`; the solve's path depends on the CPU)."""
     walk = dict(walks=None, sim_steps=None, sim_reason=None, sim_saturation=None)
     if g is None:
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    refined=None, **walk)
+                    refined=None, machine=None, **walk)
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
     if w is not None:
@@ -118,7 +119,7 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
                 verify_failed=[] if ver is None else list(ver["failed"]), error=g.error,
-                refined=_refined(g), **walk)
+                refined=_refined(g), machine=g.stats.get("machine"), **walk)
 
 
 def _refined(g) -> int | None:

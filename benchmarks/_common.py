@@ -16,9 +16,10 @@ def header() -> str:
     except Exception:  # pragma: no cover
         cy = "missing"
     import amber_opt
+    from amber_opt.machine import machine_id
     lines = [
         f"command : {' '.join([os.path.basename(sys.executable)] + sys.argv)}",
-        f"machine : {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+        f"machine : {machine_id()}, Python {platform.python_version()}",
         f"versions: amber_opt {amber_opt.__version__}, pinocchio {pinocchio.__version__}, cyipopt {cy}, "
         f"numpy {numpy.__version__}, scipy {scipy.__version__}",
     ]

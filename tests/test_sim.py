@@ -152,3 +152,55 @@ def test_loaded_point_rules(gait):
     assert all(c not in later for c in other if c not in set(ref.active(0, 1)) | set(ref.active(0, 2)))
     with pytest.raises(ValueError, match="loaded"):
         OutputController(loaded="magic")
+
+
+def test_contact_qp_keeps_the_forces_feasible(gait):
+    """OutputController(contacts="qp"): on the reference it gives the plan's torques (the plan's
+    forces are feasible); off it, the forces it counts on satisfy the dynamics with its torques,
+    push (normal force >= force_min) and stay inside the friction cone, on every held point, where
+    the active set would drop a point instead. Bad settings are refused, naming the field."""
+    import pinocchio as pin
+
+    from amber_opt.sim import OutputController, Reference
+    r = gait.robot()
+    mu = gait.settings["mu"]
+    nvec = gait.terrain.frame()[1]
+    tvec = np.array([nvec[1], -nvec[0]])
+    rng = np.random.default_rng(7)
+    binding = 0
+    for k in (2, 5, len(gait.t) // 2, len(gait.t) - 3):
+        ctx = dict(ref=Reference(gait, r), robot=r, gait=gait, pin_data=r.model.createData())
+        u = OutputController(contacts="qp")(gait.t[k], gait.q[k], gait.v[k], ctx)
+        assert np.abs(u - gait.u[k]).max() < 1e-3
+        for _ in range(3):
+            q = gait.q[k].copy(); v = gait.v[k].copy()
+            q[3:] += rng.normal(0, 0.08, r.nq - 3); v[3:] += rng.normal(0, 0.8, r.nv - 3)
+            ctrl = OutputController(contacts="qp", force_min=2.0)
+            ctx = dict(ref=Reference(gait, r), robot=r, gait=gait, pin_data=r.model.createData())
+            u = ctrl(gait.t[k], q, v, ctx)
+            forces = ctx["ctrl_state"]["forces"]
+            assert forces, "a stance point is held"
+            for f in forces.values():
+                assert f @ nvec >= 2.0 - 1e-6
+                assert abs(f @ tvec) <= mu * (f @ nvec) + 1e-6
+            # the torques, forces and accelerations it counted on satisfy M a + h = B u + J^T f
+            d = r.model.createData()
+            pin.computeAllTerms(r.model, d, q, v)
+            M = np.triu(d.M) + np.triu(d.M, 1).T
+            res = M @ ctx["ctrl_state"]["accel"] + d.nle
+            res[r.actuated] -= u
+            for c, f in forces.items():
+                J = pin.getFrameJacobian(r.model, d, r.contact_frame_ids[c], pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
+                res -= J.T @ f
+            assert np.abs(res).max() < 1e-6 * (1.0 + np.abs(d.nle).max())
+            # the active set, at the same state: does it count on a force the QP would refuse?
+            ctx2 = dict(ref=Reference(gait, r), robot=r, gait=gait, pin_data=r.model.createData())
+            OutputController()(gait.t[k], q, v, ctx2)
+            f2 = ctx2["ctrl_state"]["forces"]
+            binding += (set(f2) != set(forces)
+                        or any(f @ nvec < 2.0 or abs(f @ tvec) > mu * (f @ nvec) for f in f2.values()))
+    assert binding >= 1, "no state where the QP's constraints matter: the test would not see them"
+    for bad, field in ((dict(contacts="magic"), "contacts"), (dict(friction_margin=0.0), "friction_margin"),
+                       (dict(force_min=-1.0), "force_min")):
+        with pytest.raises(ValueError, match=field):
+            OutputController(**bad)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from amber_opt import Flat, GaitResult, Ramp, sweep
+from amber_opt.machine import machine_id
 from amber_opt.result import read_meta
 from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
 
@@ -53,6 +54,7 @@ def test_resume_solves_only_missing_runs(tmp_path):
         for k in ("seed", "success", "status", "cot", "solve_time", "iterations", "dt", "step_time", "speed"):
             assert k in r
         assert set(r) == set(RECORD_FIELDS)
+        assert r["machine"] == machine_id()                    # where it was solved (the path depends on it)
         assert (r["verified"] is None) == (not r["success"])   # converged runs are verified, others not
     assert sum(d.counts().values()) == 5
     # each run file holds its parameters; converged ones load as a GaitResult

@@ -8,6 +8,8 @@ import numpy as np
 
 #: how OutputController picks the contact points it holds (``loaded``)
 LOADED_RULES = ("schedule", "touching", "latched")
+#: how OutputController keeps the loaded points' forces feasible (``contacts``)
+CONTACT_RULES = ("active_set", "qp")
 
 
 # -------------------------------------------------------------- controllers
@@ -52,7 +54,15 @@ class OutputController:
     (exact), ``J_c a + Jdot_c v = 0`` for the loaded points (those active in
     the reference's domain, exact), the output accelerations (weighted), and
     ``u`` close to the feedforward (weight ``w_ff``); u is saturated at the
-    torque limit. Defaults measured on the best flat, Ramp(-0.1) and
+    torque limit. Unilateral contact (``contacts``): ``"active_set"`` drops a
+    loaded point whose normal force comes out negative and solves again, so
+    the foot may rotate about its other point; ``"qp"`` solves the same least
+    squares as a QP (DAQP) that keeps every loaded point's normal force at
+    least ``force_min`` (N) and its force inside ``friction_margin`` times
+    the friction cone of the gait's mu: the centre of pressure stays inside
+    the foot and tracking gives way instead (a QP without a solution falls
+    back to the active set). The forces and accelerations a control step
+    counted on are left in ``ctx["ctrl_state"]`` (``forces``, ``accel``). Defaults measured on the best flat, Ramp(-0.1) and
     Ramp(-0.2) gaits of the Table II runs (20 steps each): w_ff 0.1 walks all
     three; 0.03 and 1e-3 walk flat only (the computed forces ask more
     friction than the slope gives), 0.3 falls on the ramps after 5-9 steps.
@@ -70,10 +80,19 @@ class OutputController:
     pin_actual: bool = False
     min_phase_rate: float = 0.5
     loaded: str = "schedule"
+    contacts: str = "active_set"
+    friction_margin: float = 1.0
+    force_min: float = 0.0
 
     def __post_init__(self):
         if self.loaded not in LOADED_RULES:
             raise ValueError(f"loaded: expected one of {LOADED_RULES}, got {self.loaded!r}")
+        if self.contacts not in CONTACT_RULES:
+            raise ValueError(f"contacts: expected one of {CONTACT_RULES}, got {self.contacts!r}")
+        if not 0.0 < self.friction_margin <= 1.0:
+            raise ValueError(f"friction_margin: expected a share in (0, 1], got {self.friction_margin!r}")
+        if not self.force_min >= 0.0:
+            raise ValueError(f"force_min: expected a force >= 0 (N), got {self.force_min!r}")
 
     def _loaded_points(self, ref, r, step, dom, ctx, st):
         """The contact points held in the control step (before the active set on their forces)."""
@@ -133,22 +152,44 @@ class OutputController:
         sel = [2] + list(act)
         wts = [self.w_pitch] + [1.0] * nu
         ydes = np.array([ar[i] + self.kp * (qr[i] - q[i]) + self.kd * (vr[i] - v[i]) for i in sel])
-        # active set on the unilateral contacts: drop a pinned point whose normal force is negative
+        Aw = np.zeros((len(sel) + nu, nv + nu)); bw = np.zeros(len(sel) + nu)
+        for row, (i, w) in enumerate(zip(sel, wts)):
+            Aw[row, i] = w; bw[row] = w * ydes[row]
+        for i in range(nu):
+            Aw[len(sel) + i, nv + i] = self.w_ff; bw[len(sel) + i] = self.w_ff * ur[i]
+        out = None
+        if self.contacts == "qp" and pins:
+            out = self._solve_qp(M, hvec, B, Jall, ball, pins, Aw, bw, nvec, ctx)
+        if out is None:
+            out = self._solve_active_set(M, hvec, B, Jall, ball, pins, Aw, bw, nvec)
+        u, held, F, acc = out
+        # what the control step counted on: the contact forces (world x, z) and the accelerations
+        st["forces"], st["accel"] = {c: F[i] for i, c in enumerate(held)}, acc
+        return u
+
+    @staticmethod
+    def _equalities(M, hvec, B, Jall, ball, pins):
+        """Rows over [a, u, f]: M a + h = B u + J_c^T f, and J_c a + Jdot_c v = 0 for the pins."""
+        nv, nu = B.shape
+        k = 2 * len(pins)
+        Jc = np.vstack([Jall[c] for c in pins]) if pins else np.zeros((0, nv))
+        bc = np.concatenate([ball[c] for c in pins]) if pins else np.zeros(0)
+        Aeq = np.zeros((nv + k, nv + nu + k)); beq = np.zeros(nv + k)
+        Aeq[:nv, :nv] = M; Aeq[:nv, nv:nv + nu] = -B; Aeq[:nv, nv + nu:] = -Jc.T; beq[:nv] = -hvec
+        Aeq[nv:, :nv] = Jc; beq[nv:] = bc
+        return Aeq, beq
+
+    def _solve_active_set(self, M, hvec, B, Jall, ball, pins, Aw, bw, nvec):
+        """Equality-constrained least squares; a pinned point whose normal force comes out
+        negative is dropped and the problem solved again."""
+        nv, nu = B.shape
+        pins = list(pins)
         while True:
-            k = 2 * len(pins)
-            Jc = np.vstack([Jall[c] for c in pins]) if pins else np.zeros((0, nv))
-            bc = np.concatenate([ball[c] for c in pins]) if pins else np.zeros(0)
-            n = nv + nu + k
-            Aeq = np.zeros((nv + k, n)); beq = np.zeros(nv + k)
-            Aeq[:nv, :nv] = M; Aeq[:nv, nv:nv + nu] = -B; Aeq[:nv, nv + nu:] = -Jc.T; beq[:nv] = -hvec
-            Aeq[nv:, :nv] = Jc; beq[nv:] = bc
-            Aw = np.zeros((len(sel) + nu, n)); bw = np.zeros(len(sel) + nu)
-            for row, (i, w) in enumerate(zip(sel, wts)):
-                Aw[row, i] = w; bw[row] = w * ydes[row]
-            for i in range(nu):
-                Aw[len(sel) + i, nv + i] = self.w_ff; bw[len(sel) + i] = self.w_ff * ur[i]
-            K = np.block([[Aw.T @ Aw + 1e-9 * np.eye(n), Aeq.T], [Aeq, np.zeros((len(beq), len(beq)))]])
-            sol = np.linalg.lstsq(K, np.r_[Aw.T @ bw, beq], rcond=1e-12)[0]
+            Aeq, beq = self._equalities(M, hvec, B, Jall, ball, pins)
+            n = Aeq.shape[1]
+            Awz = np.zeros((Aw.shape[0], n)); Awz[:, :nv + nu] = Aw
+            K = np.block([[Awz.T @ Awz + 1e-9 * np.eye(n), Aeq.T], [Aeq, np.zeros((len(beq), len(beq)))]])
+            sol = np.linalg.lstsq(K, np.r_[Awz.T @ bw, beq], rcond=1e-12)[0]
             if not pins:
                 break
             f = sol[nv + nu:n].reshape(-1, 2) @ nvec
@@ -156,4 +197,49 @@ class OutputController:
             if f[worst] >= 0:
                 break
             pins.pop(worst)
-        return sol[nv:nv + nu]
+        return sol[nv:nv + nu], pins, sol[nv + nu:n].reshape(-1, 2), sol[:nv]
+
+    def _solve_qp(self, M, hvec, B, Jall, ball, pins, Aw, bw, nvec, ctx):
+        """The same least squares as a QP that keeps every pinned point loaded: its normal force
+        >= ``force_min`` and its force inside ``friction_margin`` x the friction cone. The
+        equalities are eliminated on their null space (the heel and toe rows of one flat foot are
+        dependent; where they disagree, their least squares). u is saturated afterwards, as in the
+        active set: the torque limits inside the QP were measured and dropped (a Ramp(0.2) gait
+        walked 3 of 20 steps with them, 20 without). None when the QP has no solution (then the
+        active set)."""
+        try:
+            import daqp
+        except ImportError as e:  # pragma: no cover - installed with the sim extra
+            raise ImportError("contacts='qp' needs the daqp QP solver: pip install 'amber_opt[sim]'") from e
+        nv, nu = B.shape
+        Aeq, beq = self._equalities(M, hvec, B, Jall, ball, pins)
+        n = Aeq.shape[1]
+        k = len(pins)
+        # least squares where the pins disagree (a rocking foot's heel and toe cannot both stop)
+        z0 = np.linalg.lstsq(Aeq, beq, rcond=1e-10)[0]
+        _, sv, Vt = np.linalg.svd(Aeq)
+        rank = int(np.sum(sv > 1e-10 * sv[0]))
+        N = Vt[rank:].T
+        Awz = np.zeros((Aw.shape[0], n)); Awz[:, :nv + nu] = Aw
+        H = Awz.T @ Awz + 1e-8 * np.eye(n)
+        g = Awz.T @ bw
+        # inequalities lo <= C z <= hi: the normal force, and both sides of the friction cone
+        mu = self.friction_margin * float(ctx["gait"].settings.get("mu", 0.6))
+        tvec = np.array([nvec[1], -nvec[0]])
+        C = np.zeros((3 * k, n)); lo = np.full(3 * k, -1e30); hi = np.full(3 * k, 1e30)
+        for i in range(k):
+            cols = slice(nv + nu + 2 * i, nv + nu + 2 * i + 2)
+            C[3 * i, cols] = nvec; lo[3 * i] = self.force_min
+            C[3 * i + 1, cols] = tvec - mu * nvec; hi[3 * i + 1] = 0.0
+            C[3 * i + 2, cols] = tvec + mu * nvec; lo[3 * i + 2] = 0.0
+        Hy = N.T @ H @ N
+        gy = N.T @ (H @ z0 - g)
+        Cy = C @ N
+        c0 = C @ z0
+        y, _, flag, _ = daqp.solve(np.ascontiguousarray(0.5 * (Hy + Hy.T)), np.ascontiguousarray(gy),
+                                   np.ascontiguousarray(Cy), np.ascontiguousarray(hi - c0),
+                                   np.ascontiguousarray(lo - c0), np.zeros(len(lo), dtype=np.intc))
+        if flag < 1:
+            return None
+        z = z0 + N @ y
+        return z[nv:nv + nu], list(pins), z[nv + nu:].reshape(-1, 2), z[:nv]

@@ -154,11 +154,11 @@ def test_stairs_bad_input(kw, field):
 @pytest.mark.slow
 # Stairs at these coarse nodes keep 0.5.0's 5 between-node samples: with the stairs default of 9
 # (version 0.7.2) seed 2 reaches the iteration cap in both stages (1000 + 1000).
-@pytest.mark.parametrize("terrain,seed,kw", [(Ramp(0.2), 1, {}),
-                                             (Stairs(0.08), 2, dict(stance_rows_between_nodes=True,
-                                                                    midpoint_samples=5))],
+@pytest.mark.parametrize("terrain,seeds,kw", [(Ramp(0.2), (1, 0), {}),
+                                              (Stairs(0.08), (0, 2), dict(stance_rows_between_nodes=True,
+                                                                          midpoint_samples=5))],
                          ids=repr)
-def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
+def test_solved_gait_verifies_on_terrain(terrain, seeds, kw):
     """Seeds measured to converge and verify at (9, 9, 9, 3); dynamics, no penetration of the sloped
     surface or the real steps (soles included), COT recomputed. At these coarse nodes (0.1 s between
     nodes in D2) few gaits verify (measured with the current defaults, seeds 0-7: Ramp(0.2) seeds 0, 1,
@@ -170,12 +170,21 @@ def test_solved_gait_verifies_on_terrain(terrain, seed, kw):
     Under 0.9.0's hip-speed margin Ramp(0.2) seeds 1 and 5 of 0-5 converge and verify, the others
     reach the cap (seed 0 was this test's seed before). Under 0.10.0's toe-roll cap on top, seeds 0,
     1, 3, 4, 5 converge and verify, seed 2 reaches the cap; Stairs(0.08) seed 2 still converges and
-    verifies (measured)."""
+    verifies (measured). Which seed converges depends on the CPU (the BLAS kernels change IPOPT's
+    path, README "Sweeps"): on the AMD EPYC (AVX2) machine of version 0.11.0, Stairs(0.08) seed 2
+    reaches the cap and seed 0 converges and verifies, Ramp(0.2) seed 1 still verifies. So each
+    terrain has a short list of seeds measured on either machine: the first that gives a converged,
+    verified gait is checked, and one must."""
     from amber_opt import solve_gait, verify
-    g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0), **kw)
-    assert g.success, g.summary()
-    rep = verify(g)
-    assert rep.ok, str(rep)
+    tried = []
+    for seed in seeds:
+        g = solve_gait(terrain, seed=seed, nodes=(9, 9, 9, 3), ipopt_options=dict(max_wall_time=200.0), **kw)
+        rep = verify(g) if g.success else None
+        tried.append(f"seed {seed}: {g.status}" + ("" if rep is None else f", verified {rep.ok}"))
+        if rep is not None and rep.ok:
+            break
+    else:
+        pytest.fail(f"no seed of {seeds} gives a converged, verified gait on {terrain!r}: {'; '.join(tried)}")
     names = [c.name for c in rep.checks]
     assert "penetration" in names and "COT recomputed (rel)" in names
     assert ("riser clearance" in names) == isinstance(terrain, Stairs)

@@ -23,9 +23,10 @@ its Table II. Every choice, and where it comes from:
   best COT of seeds 0-3 is 0.0947 there against the paper's 0.096 (0.0588 at
   1.0 m, 0.1344 at 1.2 m; the curve is in benchmarks/README.md, "Table II
   under the paper preset"), then held on every terrain.
-* **hip_speed_min = None, toe_roll_max = None**: the paper's NLP has no
-  margin on the hip's speed nor a cap on the toe roll (our defaults from
-  versions 0.9.0 and 0.10.0, margins for walking the gait, are off; the fixed
+* **hip_speed_min = None, toe_roll_max = None, pitch_max = None**: the
+  paper's NLP has no margin on the hip's speed, no cap on the toe roll and
+  its own torso pitch rule (+-|alpha| on a ramp) (our defaults from versions
+  0.9.0, 0.10.0 and 0.11.0, margins for walking the gait, are off; the fixed
   D2 of 0.54 s would conflict with the cap).
 * Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
   contact rows, ...).
@@ -46,6 +47,8 @@ whatever the defaults become. Not the paper's. Every choice:
   there and fall back down the slope.
 * **The hip keeps moving forward**: ``hip_speed_min`` = 0.3 m/s (the default
   from version 0.9.0).
+* **The torso swings at most +-0.15 rad** (``pitch_max``, the default from
+  version 0.11.0): on Ramp(+-0.2) the paper's rule gives +-0.2.
 * Everything else: our defaults. The figures (Ramp(0.2), Stairs(0.08), flat,
   with and without the cap) are in benchmarks/README.md, "Gaits that walk".
 """
@@ -97,8 +100,8 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
         if timing is not None or d_min is not None:
             raise ValueError(f"preset: 'walk' takes no timing or d_min (those are the 'paper' preset's), "
                              f"got timing={timing!r}, d_min={d_min!r}")
-        from .nlp.settings import HIP_SPEED_MIN
-        return {"toe_roll_max": WALK_TOE_ROLL_MAX, "hip_speed_min": HIP_SPEED_MIN}
+        from .nlp.settings import HIP_SPEED_MIN, PITCH_MAX
+        return {"toe_roll_max": WALK_TOE_ROLL_MAX, "hip_speed_min": HIP_SPEED_MIN, "pitch_max": PITCH_MAX}
     name = table2_name(terrain)
     if name is None:
         raise ValueError(f"preset: 'paper' has Table II timing for the paper's seven terrains only, "
@@ -109,7 +112,7 @@ def resolve_preset(preset: str | None, terrain, timing: str | None = None, d_min
     key = "fixed_durations" if timing == "fixed" else "max_durations"
     return {key: paper_durations(name), "min_duration": (0.0, 0.0, 0.0, 0.0),
             "d_min": PAPER_D_MIN if d_min is None else float(d_min), "hip_speed_min": None,
-            "toe_roll_max": None}
+            "toe_roll_max": None, "pitch_max": None}
 
 
 def apply_preset(preset, terrain, settings: dict) -> dict:

@@ -78,6 +78,9 @@ def test_toe_roll_max_caps_the_single_toe_domains_only():
     assert fixed.lb[dt[1]] == fixed.ub[dt[1]] == pytest.approx(0.5 / intervals[1])
     assert [is_toe_roll(d) for d in forefoot_walking().domains] == [False, True, False, False]
     assert resolve_preset("paper", Flat())["toe_roll_max"] is None
+    # the paper preset gives the paper's torso pitch rule back (+-|alpha| on a steep ramp)
+    assert resolve_preset("paper", Ramp(0.2))["pitch_max"] is None
+    assert GaitNLP(Ramp(0.2), nodes=SMALL, **resolve_preset("paper", Ramp(0.2))).settings.pitch_range == (-0.2, 0.2)
     with pytest.raises(ValueError, match="toe_roll_max"):
         GaitNLP(Flat(), nodes=SMALL, toe_roll_max=0.0)
     with pytest.raises(ValueError, match="toe_roll_max"):
@@ -87,10 +90,10 @@ def test_toe_roll_max_caps_the_single_toe_domains_only():
 def test_walk_preset_sets_the_walking_margins():
     """preset "walk": on any terrain, the toe-roll cap and the hip-speed margin, set explicitly
     (so they hold whatever the defaults), and explicit settings win."""
-    from amber_opt.nlp.settings import HIP_SPEED_MIN
+    from amber_opt.nlp.settings import HIP_SPEED_MIN, PITCH_MAX
     from amber_opt.presets import WALK_TOE_ROLL_MAX
     s = resolve_preset("walk", Ramp(0.05))   # not a Table II terrain: fine for "walk"
-    assert s == {"toe_roll_max": WALK_TOE_ROLL_MAX, "hip_speed_min": HIP_SPEED_MIN}
+    assert s == {"toe_roll_max": WALK_TOE_ROLL_MAX, "hip_speed_min": HIP_SPEED_MIN, "pitch_max": PITCH_MAX}
     assert apply_preset("walk", Flat(), dict(toe_roll_max=None))["toe_roll_max"] is None
     with pytest.raises(ValueError, match="timing or d_min"):
         resolve_preset("walk", Flat(), timing="cap")

@@ -94,8 +94,11 @@ class GaitNLP:
         self.nodes = check_nodes(nodes, len(seq))
         self.seq = seq.with_nodes(self.nodes)
         self.settings = s = Settings.from_kwargs(**settings)
-        if s.pitch_range is None:  # the paper's rule for this terrain
-            s.pitch_range = tuple(self.terrain.default_pitch_range())
+        if s.pitch_range is None:  # the paper's rule for this terrain, narrowed to the margin
+            lo, hi = (float(v) for v in self.terrain.default_pitch_range())
+            if s.pitch_max is not None:
+                lo, hi = max(lo, -float(s.pitch_max)), min(hi, float(s.pitch_max))
+            s.pitch_range = (lo, hi)
         if len(s.min_duration) != len(seq):
             raise ValueError(f"min_duration: expected {len(seq)} values, got {s.min_duration!r}")
         if s.anchor not in r.contact_frames:

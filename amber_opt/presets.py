@@ -26,8 +26,9 @@ its Table II. Every choice, and where it comes from:
 * **hip_speed_min = None, toe_roll_max = None, pitch_max = None**: the
   paper's NLP has no margin on the hip's speed, no cap on the toe roll and
   its own torso pitch rule (+-|alpha| on a ramp) (our defaults from versions
-  0.9.0, 0.10.0 and 0.11.0, margins for walking the gait, are off; the fixed
-  D2 of 0.54 s would conflict with the cap).
+  0.9.0 and 0.10.0, margins for walking the gait, are off, and the ``walk``
+  preset's torso margin with them; the fixed D2 of 0.54 s would conflict with
+  the cap).
 * Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
   contact rows, ...).
 
@@ -47,8 +48,10 @@ whatever the defaults become. Not the paper's. Every choice:
   there and fall back down the slope.
 * **The hip keeps moving forward**: ``hip_speed_min`` = 0.3 m/s (the default
   from version 0.9.0).
-* **The torso swings at most +-0.15 rad** (``pitch_max``, the default from
-  version 0.11.0): on Ramp(+-0.2) the paper's rule gives +-0.2.
+* **The torso swings at most +-0.15 rad** (``pitch_max`` =
+  :data:`~amber_opt.nlp.settings.PITCH_MAX`, version 0.11.0, not a default):
+  on Ramp(+-0.2) the paper's rule gives +-0.2; more Ramp(0.2) gaits walk
+  with it, fewer Ramp(-0.2) runs converge.
 * Everything else: our defaults. The figures (Ramp(0.2), Stairs(0.08), flat,
   with and without the cap) are in benchmarks/README.md, "Gaits that walk".
 """

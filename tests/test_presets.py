@@ -81,6 +81,7 @@ def test_toe_roll_max_caps_the_single_toe_domains_only():
     # the paper preset gives the paper's torso pitch rule back (+-|alpha| on a steep ramp)
     assert resolve_preset("paper", Ramp(0.2))["pitch_max"] is None
     assert GaitNLP(Ramp(0.2), nodes=SMALL, **resolve_preset("paper", Ramp(0.2))).settings.pitch_range == (-0.2, 0.2)
+    assert GaitNLP(Ramp(0.2), nodes=SMALL, **resolve_preset("walk", Ramp(0.2))).settings.pitch_range == (-0.15, 0.15)
     with pytest.raises(ValueError, match="toe_roll_max"):
         GaitNLP(Flat(), nodes=SMALL, toe_roll_max=0.0)
     with pytest.raises(ValueError, match="toe_roll_max"):

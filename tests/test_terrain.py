@@ -85,9 +85,10 @@ def test_stairs_geometry():
 def test_pitch_range_rule():
     assert GaitNLP(Flat(), nodes=SMALL).settings.pitch_range == (-0.15, 0.15)
     assert GaitNLP(Ramp(0.1), nodes=SMALL).settings.pitch_range == (-0.15, 0.15)
-    # the paper's +-|alpha| on a steep ramp, narrowed by the walking margin pitch_max (0.15, 0.11.0)
-    assert GaitNLP(Ramp(-0.2), nodes=SMALL).settings.pitch_range == (-0.15, 0.15)
-    assert GaitNLP(Ramp(-0.2), nodes=SMALL, pitch_max=None).settings.pitch_range == (-0.2, 0.2)
+    # the paper's +-|alpha| on a steep ramp, narrowed by the walking margin pitch_max (the walk preset)
+    assert GaitNLP(Ramp(-0.2), nodes=SMALL).settings.pitch_range == (-0.2, 0.2)
+    assert GaitNLP(Ramp(-0.2), nodes=SMALL, pitch_max=0.15).settings.pitch_range == (-0.15, 0.15)
+    assert GaitNLP(Flat(), nodes=SMALL, pitch_max=0.15).settings.pitch_range == (-0.15, 0.15)
     assert GaitNLP(Ramp(0.2), nodes=SMALL, pitch_max=0.18).settings.pitch_range == (-0.18, 0.18)
     assert GaitNLP(Ramp(0.2), nodes=SMALL, pitch_range=(-0.2, 0.1)).settings.pitch_range == (-0.2, 0.1)
     for bad in (0.0, -0.1, True, float("nan")):

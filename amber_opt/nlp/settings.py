@@ -16,8 +16,8 @@ HIP_SPEED_MIN = 0.3
 #: default longest toe roll (s): a domain of single support on one toe point
 #: (Fig. 2's D2) lasts at most this (version 0.10.0; None, the paper's NLP, up to 0.9.0)
 TOE_ROLL_MAX = 0.3
-#: default widest torso pitch (rad) the terrain's rule may give: on Ramp(+-0.2) the paper's
-#: +-|alpha| becomes +-0.15, the flat ground's (version 0.11.0; None, the paper's rule, up to 0.10.0)
+#: widest torso pitch (rad) of the "walk" preset (``pitch_max``): on Ramp(+-0.2) the paper's
+#: +-|alpha| becomes +-0.15, the flat ground's (version 0.11.0; not a default: measured both ways)
 PITCH_MAX = 0.15
 
 
@@ -44,14 +44,17 @@ class Settings:
         (``Terrain.default_pitch_range``): +-0.15 on flat ground and stairs,
         +-max(0.15, |alpha|) on a ramp, then narrowed to +-``pitch_max``.
         The resolved value is recorded. An explicit value is used as given.
-    pitch_max : float or None, default :data:`PITCH_MAX` (0.15)
+    pitch_max : float or None, default None
         Widest torso pitch (rad) the terrain's rule may give (with
         ``pitch_range=None``): a margin for walking the gait, not in the
-        paper, which swings the torso over +-|alpha| on a ramp. On Ramp(0.2)
-        the COT-optimal gaits swing it from bound to bound within a step, and
-        those the controller cannot hold fall; at +-0.15 all of them walked
-        (benchmarks/README.md, "Version 0.11.0"). It changes only ramps
-        steeper than 0.15 rad. None: the paper's rule.
+        paper, whose rule swings the torso over +-|alpha| on a ramp. It
+        changes only ramps steeper than 0.15 rad. On Ramp(0.2) the
+        COT-optimal gaits swing the torso from bound to bound within a step;
+        with ``pitch_max=0.15`` (:data:`PITCH_MAX`, the ``walk`` preset) 17
+        of 19 gaits walked against 15 of 20, but two of ten Ramp(-0.2) runs
+        that converge without it did not converge with it, so it is not a
+        default (benchmarks/README.md, "Version 0.11.0"). None: the paper's
+        rule.
     min_duration : tuple of float, default (0.05, 0.05, 0.05, 0.0)
         Minimum duration of each domain (s); sets the lower bound of dt_n to
         ``max(dt_bounds[0], min_duration[n] / intervals_n)``. The paper's
@@ -262,7 +265,7 @@ class Settings:
     mu: float = 0.6
     d_min: float = 1.0
     pitch_range: tuple | None = None
-    pitch_max: float | None = PITCH_MAX
+    pitch_max: float | None = None
     min_duration: tuple = (0.05, 0.05, 0.05, 0.0)
     dt_bounds: tuple = (1e-5, 0.5)
     fixed_durations: tuple | None = None

@@ -62,8 +62,9 @@ class OutputController:
     the friction cone of the gait's mu: the centre of pressure stays inside
     the foot and tracking gives way instead (a QP without a solution falls
     back to the active set). The forces and accelerations a control step
-    counted on are left in ``ctx["ctrl_state"]`` (``forces``, ``accel``). Defaults measured on the best flat, Ramp(-0.1) and
-    Ramp(-0.2) gaits of the Table II runs (20 steps each): w_ff 0.1 walks all
+    counted on are left in ``ctx["ctrl_state"]`` (``forces``, ``accel``).
+    Defaults measured on the best flat, Ramp(-0.1) and Ramp(-0.2) gaits of
+    the Table II runs (20 steps each): w_ff 0.1 walks all
     three; 0.03 and 1e-3 walk flat only (the computed forces ask more
     friction than the slope gives), 0.3 falls on the ramps after 5-9 steps.
     Gains kp 200, kd 30 (version 0.9.0; 150 and 25 before, the same damping
@@ -89,10 +90,11 @@ class OutputController:
             raise ValueError(f"loaded: expected one of {LOADED_RULES}, got {self.loaded!r}")
         if self.contacts not in CONTACT_RULES:
             raise ValueError(f"contacts: expected one of {CONTACT_RULES}, got {self.contacts!r}")
-        if not 0.0 < self.friction_margin <= 1.0:
-            raise ValueError(f"friction_margin: expected a share in (0, 1], got {self.friction_margin!r}")
-        if not self.force_min >= 0.0:
-            raise ValueError(f"force_min: expected a force >= 0 (N), got {self.force_min!r}")
+        fm, f0 = self.friction_margin, self.force_min
+        if isinstance(fm, bool) or not isinstance(fm, (int, float)) or not 0.0 < fm <= 1.0:
+            raise ValueError(f"friction_margin: expected a share in (0, 1], got {fm!r}")
+        if isinstance(f0, bool) or not isinstance(f0, (int, float)) or not f0 >= 0.0:
+            raise ValueError(f"force_min: expected a force >= 0 (N), got {f0!r}")
 
     def _loaded_points(self, ref, r, step, dom, ctx, st):
         """The contact points held in the control step (before the active set on their forces)."""

@@ -368,14 +368,11 @@ class Settings:
                 ok = False
             if not ok:
                 raise ValueError(f"{name}: expected a duration > 0 (s) or None per domain, got {val!r}")
-        v = self.pitch_max
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-                              or not v > 0):
-            raise ValueError(f"pitch_max: expected an angle > 0 (rad) or None, got {v!r}")
-        v = self.toe_roll_max
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-                              or not v > 0):
-            raise ValueError(f"toe_roll_max: expected a duration > 0 (s) or None, got {v!r}")
+        for name, what in (("pitch_max", "an angle > 0 (rad)"), ("toe_roll_max", "a duration > 0 (s)")):
+            v = getattr(self, name)  # a margin: a finite positive bound, or None (off)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                  or not v > 0):
+                raise ValueError(f"{name}: expected {what} or None, got {v!r}")
         h = self.torque_headroom
         if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h < 1.0:
             raise ValueError(f"torque_headroom: expected a share in [0, 1), got {h!r}")

@@ -217,10 +217,11 @@ class OutputController:
         Aeq, beq = self._equalities(M, hvec, B, Jall, ball, pins)
         n = Aeq.shape[1]
         k = len(pins)
-        # least squares where the pins disagree (a rocking foot's heel and toe cannot both stop)
-        z0 = np.linalg.lstsq(Aeq, beq, rcond=1e-10)[0]
-        _, sv, Vt = np.linalg.svd(Aeq)
+        # one SVD gives both: z0, the least squares where the pins disagree (a rocking foot's heel
+        # and toe cannot both stop), and N, the null space the QP moves in
+        U, sv, Vt = np.linalg.svd(Aeq)
         rank = int(np.sum(sv > 1e-10 * sv[0]))
+        z0 = Vt[:rank].T @ ((U[:, :rank].T @ beq) / sv[:rank])
         N = Vt[rank:].T
         Awz = np.zeros((Aw.shape[0], n)); Awz[:, :nv + nu] = Aw
         H = Awz.T @ Awz + 1e-8 * np.eye(n)

@@ -51,7 +51,8 @@ from .terrain import as_terrain, terrain_from_repr
 #: the fields of every per-run record (public: SweepResult.table() rows)
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
                  "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
-                 "walks", "sim_steps", "sim_reason", "sim_saturation", "refined", "machine")
+                 "walks", "sim_steps", "sim_reason", "sim_saturation", "refined", "machine",
+                 "sim_cause", "sim_cause_detail")
 
 DEFAULT_WALL_TIME = 300.0
 
@@ -98,12 +99,14 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
     """One run's record (the fields of ``RECORD_FIELDS``). ``verified``: whether a
     converged run passed :func:`amber_opt.verify` (None if it did not converge),
     ``verify_failed`` the names of the checks it failed; ``walks``, ``sim_steps``,
-    ``sim_reason``, ``sim_saturation``: the closed-loop result of a sweep with
-    ``simulate=N`` (None otherwise, and for runs that did not converge);
+    ``sim_reason``, ``sim_saturation``, ``sim_cause``, ``sim_cause_detail``: the closed-loop
+    result of a sweep with ``simulate=N`` (None otherwise, and for runs that did not converge;
+    the cause is :func:`amber_opt.sim.diagnose.fall_cause`'s, version 0.12.0);
     ``refined``: how many times between-node refinement solved the run again
     (``Settings.refine``; None when it was off); ``machine``: where the run was solved
     (:func:`amber_opt.machine.machine_id`; the solve's path depends on the CPU)."""
-    walk = dict(walks=None, sim_steps=None, sim_reason=None, sim_saturation=None)
+    walk = dict(walks=None, sim_steps=None, sim_reason=None, sim_saturation=None, sim_cause=None,
+                sim_cause_detail=None)
     if g is None:
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
@@ -112,7 +115,7 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
     if w is not None:
-        walk = {k: w[k] for k in walk}
+        walk = {k: w.get(k) for k in walk}
     return dict(index=i, seed=seed, success=bool(g.success), status=g.status, cot=float(g.cot),
                 solve_time=float(g.solve_time), iterations=int(g.iterations), dt=[float(d) for d in g.dt],
                 durations=[] if g.durations is None else [float(d) for d in g.durations],

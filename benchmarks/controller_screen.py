@@ -64,7 +64,9 @@ def main(argv=None):
                 fh.write(json.dumps(r) + "\n")
             trials = f" robust {r['robust']} {r['trials']}" if a.robust else ""
             print(f"{v} {Path(g).parent.name}/{Path(g).name} COT {r['cot']:.4f}: {r['sim_steps']}/{a.steps}"
-                  f"{' ' + r['sim_reason'] if r['sim_reason'] else ''}{trials}", flush=True)
+                  f"{' ' + r['sim_reason'] if r['sim_reason'] else ''}"
+                  f"{' [' + r['sim_cause'] + ': ' + r['sim_cause_detail'] + ']' if r.get('sim_cause') else ''}"
+                  f"{trials}", flush=True)
     print()
     for v in variants:
         rs = [r for r in rows if r["controller"] == v]

@@ -91,7 +91,8 @@ def walking_table(sweeps) -> list:
         reasons: dict = {}
         for x in ver:
             if not x.get("walks"):
-                why = (x.get("sim_reason") or "?").split(" (")[0]
+                # the first anomaly before the fall (records from version 0.12.0), else the fall rule
+                why = x.get("sim_cause") or (x.get("sim_reason") or "?").split(" (")[0]
                 why = "hip collapsed" if why.startswith("hip ") else ("torso pitch" if "pitch" in why else why)
                 reasons[why] = reasons.get(why, 0) + 1
         best = ver[0] if ver else None

@@ -204,3 +204,52 @@ def test_contact_qp_keeps_the_forces_feasible(gait):
                        (dict(force_min=-1.0), "force_min")):
         with pytest.raises(ValueError, match=field):
             OutputController(**bad)
+
+
+def _replay(gait, **over):
+    """A SimulationResult that retraces one step of ``gait`` exactly (no contact events) and falls
+    at its end: the baseline the fall diagnosis finds nothing wrong with."""
+    from amber_opt.sim import SimulationResult
+    fields = dict(steps_completed=0, fell=True, reason="hip 0.30 m above the ground (< 0.45)",
+                  t=gait.t.copy(), q=gait.q.copy(), v=gait.v.copy(), u=np.clip(gait.u, -60.0, 60.0),
+                  events=[], cot=float("nan"), tracking_error={}, real_time_factor=1.0)
+    fields.update(over)
+    return SimulationResult(**fields)
+
+
+def test_fall_cause_names_the_first_anomaly(gait):
+    """fall_cause: nothing wrong on the retraced plan (the fall rule is the cause); a loaded toe
+    that never touches while its heel does is "heel only"; a touchdown of a point the reference
+    does not load, earlier, wins; a backward hip is "rolled back"; torques at the limit are
+    "saturation"; a run that did not fall has no cause."""
+    from amber_opt.sim import Reference
+    from amber_opt.sim.diagnose import CAUSES, fall_cause
+    r = gait.robot()
+    ref = Reference(gait, r)
+    names = list(r.contact_frames)
+    base = fall_cause(_replay(gait), gait)
+    assert base.cause == "fall rule" and "hip" in base.detail
+    assert fall_cause(_replay(gait, fell=False), gait).cause == ""
+    # the stance foot of the first domain: its toe is loaded, it never touches, its heel does
+    toe = next(c for c in ref.active(0, 0) if names[c].endswith("toe"))
+    heel = names[toe].replace("toe", "heel")
+    d = fall_cause(_replay(gait, events=[(0.0, heel, "touchdown")]), gait)
+    assert d.cause == "heel only" and d.detail.startswith(heel[0]) and d.cause in CAUSES
+    # a point neither the first domain nor the second loads, touching down first
+    nd = len(ref.seq.domains)
+    free = [c for c in range(len(names)) if c not in set(ref.active(0, 0)) | set(ref.active(0, 1 % nd))]
+    assert free, "the first domain leaves a point free"
+    t_early = 0.5 * float(gait.t[np.nonzero(gait.domain == gait.domain[0])[0][-1]])
+    d = fall_cause(_replay(gait, events=[(0.0, heel, "touchdown"), (t_early, names[free[0]], "touchdown")]), gait)
+    assert [a[1] for a in d.anomalies][:1] == ["heel only"]  # from 0 s
+    ev = [(0.2 * gait.t[-1], heel, "touchdown"), (0.1 * gait.t[-1], names[free[0]], "touchdown")]
+    d = fall_cause(_replay(gait, events=sorted(ev)), gait)
+    assert d.cause == "early touchdown" and names[free[0]] in d.detail
+    # the hip moving backward from mid-step
+    v = gait.v.copy(); k = len(v) // 2; v[k:, 0] = -0.6
+    d = fall_cause(_replay(gait, v=v), gait)
+    assert d.cause == "rolled back" and abs(d.anomalies[0][0] - gait.t[k]) < 1e-9
+    # a joint at its limit for the whole step
+    u = np.clip(gait.u, -60.0, 60.0); u[:, 1] = r.torque_limit[1]
+    d = fall_cause(_replay(gait, u=u), gait)
+    assert d.cause == "saturation" and r.joint_names[1] in d.detail

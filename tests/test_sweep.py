@@ -249,6 +249,7 @@ def test_sweep_simulate_records_walking(tmp_path):
     far; runs that did not converge are not simulated; best(walking=True) picks among walkers;
     a sweep without simulate refuses best(walking=True)."""
     pytest.importorskip("mujoco")
+    from amber_opt.sim.diagnose import CAUSES
     r = sweep(Flat(), n=4, seed=0, store=tmp_path / "w", workers=2, simulate=2, **FAST)
     assert r.params["simulate"] == 2
     for rec in r.records:
@@ -256,6 +257,9 @@ def test_sweep_simulate_records_walking(tmp_path):
             assert isinstance(rec["walks"], bool) and 0 <= rec["sim_steps"] <= 2
             assert rec["walks"] == (rec["sim_steps"] >= 2 and rec["sim_reason"] == "")
             assert 0.0 <= rec["sim_saturation"] <= 1.0
+            # why a faller fell (the first anomaly, amber_opt.sim.diagnose); "" for a walker
+            fell = bool(rec["sim_reason"]) and "time limit" not in rec["sim_reason"]
+            assert (rec["sim_cause"] in CAUSES and rec["sim_cause_detail"]) if fell else rec["sim_cause"] == ""
         else:
             assert rec["walks"] is None and rec["sim_steps"] is None
     w = r.best(walking=True)

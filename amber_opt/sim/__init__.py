@@ -13,6 +13,8 @@
   frame, parameter) raises :class:`ModelMismatch`.
 * :func:`simulate`: repeats the gait with relabelling and advancing x under a
   controller and optional disturbances; returns a :class:`SimulationResult`.
+* :func:`fall_cause`: why a run fell, the first anomaly before the fall
+  (early touchdown, heel only, saturation, stall, rolled back, torso).
 
 Controllers are callables ``u = controller(t, q, v, ctx)`` (``ctx`` holds the
 gait, the reference and the robot), see :class:`PDController` (the baseline:
@@ -31,9 +33,11 @@ than a foot within 2 cm of the ground.
 """
 from .agreement import check_agreement
 from .controllers import OutputController, PDController
+from .diagnose import CAUSES, FallDiagnosis, fall_cause
 from .loop import FALL_HIP_FRACTION, SimulationResult, simulate
 from .mujoco_model import SIM_DEFAULTS, ModelMismatch, build_mujoco
 from .reference import Reference
 
 __all__ = ["SIM_DEFAULTS", "FALL_HIP_FRACTION", "ModelMismatch", "build_mujoco", "check_agreement", "Reference",
-           "PDController", "OutputController", "SimulationResult", "simulate"]
+           "PDController", "OutputController", "SimulationResult", "simulate", "fall_cause", "FallDiagnosis",
+           "CAUSES"]

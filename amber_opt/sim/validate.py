@@ -34,6 +34,10 @@ class WalkReport:
         ``"mass-10%"``): ``(steps completed, reason)``; empty unless asked.
     cot_sim : float
         COT measured in the undisturbed simulation.
+    cause, cause_detail : str
+        Why the undisturbed run fell, by :func:`amber_opt.sim.diagnose.fall_cause`: the first
+        anomaly before the fall (``"heel only"``, ``"early touchdown"``, ...) and what it was;
+        "" when it did not fall.
     """
 
     walks: bool
@@ -44,6 +48,8 @@ class WalkReport:
     cot_sim: float
     trials: dict = field(default_factory=dict)
     robust_steps: int = 0
+    cause: str = ""
+    cause_detail: str = ""
 
     @property
     def robust(self) -> bool | None:
@@ -56,6 +62,7 @@ class WalkReport:
         """Flat JSON fields (a sweep record's ``walks``, ``sim_steps``, ...)."""
         return dict(walks=bool(self.walks), sim_steps=int(self.steps), sim_reason=self.reason,
                     sim_saturation=float(self.saturation), sim_cot=float(self.cot_sim),
+                    sim_cause=self.cause, sim_cause_detail=self.cause_detail,
                     robust=self.robust, trials={k: [int(a), b] for k, (a, b) in self.trials.items()})
 
 
@@ -74,6 +81,7 @@ def walk_test(gait, steps: int = 20, robust: bool = False, push: float = 5.0, ma
         Default: a fresh ``OutputController()`` per run.
     """
     from .controllers import OutputController
+    from .diagnose import fall_cause
     from .loop import simulate
 
     def run(n, disturbance=None):
@@ -83,6 +91,7 @@ def walk_test(gait, steps: int = 20, robust: bool = False, push: float = 5.0, ma
     s = run(steps)
     walked = (not s.fell) and s.steps_completed >= steps
     reason = s.reason if s.fell else ("" if walked else f"{s.steps_completed} steps before the time limit")
+    why = fall_cause(s, gait)
     trials = {}
     if robust:
         for sign in (+1, -1):
@@ -93,4 +102,4 @@ def walk_test(gait, steps: int = 20, robust: bool = False, push: float = 5.0, ma
             trials[f"mass{'+' if sign > 0 else '-'}{100 * mass:g}%"] = (r.steps_completed, r.reason if r.fell else "")
     return WalkReport(walks=walked, steps=int(s.steps_completed), of=int(steps), reason=reason,
                       saturation=max(s.saturation.values(), default=0.0), cot_sim=float(s.cot), trials=trials,
-                      robust_steps=int(robust_steps))
+                      robust_steps=int(robust_steps), cause=why.cause, cause_detail=why.detail)

@@ -25,7 +25,7 @@ from .cost import CostOfTransport, ImpactLoss
 from .evaluation import Evaluator, structural_masks
 from .layout import Layout
 from .schedule import compile_schedule, impulse_points
-from .settings import Settings
+from .settings import ASCENT_ANGLE, Settings
 from .variables import variable_bounds, variable_scale
 
 
@@ -99,6 +99,10 @@ class GaitNLP:
             if s.pitch_max is not None:
                 lo, hi = max(lo, -float(s.pitch_max)), min(hi, float(s.pitch_max))
             s.pitch_range = (lo, hi)
+        if (s.hip_speed_min is not None and s.ascent_hip_speed_min is not None
+                and float(getattr(self.terrain, "angle", 0.0)) >= ASCENT_ANGLE):
+            # the hip-speed margin of steep ascents (version 0.12.0)
+            s.hip_speed_min = max(float(s.hip_speed_min), float(s.ascent_hip_speed_min))
         if len(s.min_duration) != len(seq):
             raise ValueError(f"min_duration: expected {len(seq)} values, got {s.min_duration!r}")
         if s.anchor not in r.contact_frames:

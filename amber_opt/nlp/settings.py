@@ -19,6 +19,10 @@ TOE_ROLL_MAX = 0.3
 #: widest torso pitch (rad) of the "walk" preset (``pitch_max``): on Ramp(+-0.2) the paper's
 #: +-|alpha| becomes +-0.15, the flat ground's (version 0.11.0; not a default: measured both ways)
 PITCH_MAX = 0.15
+#: the hip-speed margin on steep ascents (``ascent_hip_speed_min``, m/s) and the slope from which it
+#: applies (``ASCENT_ANGLE``, rad): a ramp rising at least this steeply (version 0.12.0)
+ASCENT_HIP_SPEED_MIN = 0.5
+ASCENT_ANGLE = 0.15
 
 
 @dataclass
@@ -220,6 +224,16 @@ class Settings:
         of 19 without it (12 of 19 with 0.8.0's kp 150), at a median COT of
         0.081 against 0.064. 0.3 m/s is about a third of the flat gaits' mean
         speed; 0.4 did no better.
+    ascent_hip_speed_min : float or None, default :data:`ASCENT_HIP_SPEED_MIN` (0.5)
+        On a ramp rising at least :data:`ASCENT_ANGLE` (0.15 rad; of the
+        paper's terrains, Ramp(0.2)), ``hip_speed_min`` is raised to this
+        (m/s); it has no effect where ``hip_speed_min`` is None (the paper's
+        NLP) or elsewhere. A margin for walking the gait, version 0.12.0: the
+        cheapest Ramp(0.2) gaits fell because the robot reached the strike too
+        slowly to carry its weight over the front heel (``fall_cause``: heel
+        only, stall); on Ramp(0.2) runs 0-19, 17 of 20 walk 20 steps with it
+        and the best verified gait walks (COT 0.1850), against 15 of 20 and a
+        falling best (0.1844) at 0.3 (benchmarks/README.md, "Version 0.12.0").
     swing_clearance : float, default 0.0
         Least terrain distance (m) of the swinging foot's points in the middle
         third (by nodes) of its swing, the nodes at which that foot has no
@@ -282,6 +296,7 @@ class Settings:
     torque_headroom: float = 0.0
     touchdown_speed: float | None = None
     hip_speed_min: float | None = HIP_SPEED_MIN
+    ascent_hip_speed_min: float | None = ASCENT_HIP_SPEED_MIN
     normal_force_min: float = 0.0
     swing_clearance: float = 0.0
     cost_impacts: bool = False
@@ -390,6 +405,11 @@ class Settings:
                               or not -self.base_speed < v < self.base_speed):
             raise ValueError(f"hip_speed_min: expected a speed in (-base_speed, base_speed) = "
                              f"({-self.base_speed:g}, {self.base_speed:g}) m/s or None, got {v!r}")
+        v = self.ascent_hip_speed_min
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                              or not 0.0 < v < self.base_speed):
+            raise ValueError(f"ascent_hip_speed_min: expected a speed in (0, base_speed) = "
+                             f"(0, {self.base_speed:g}) m/s or None, got {v!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

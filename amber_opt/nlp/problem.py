@@ -100,7 +100,7 @@ class GaitNLP:
                 lo, hi = max(lo, -float(s.pitch_max)), min(hi, float(s.pitch_max))
             s.pitch_range = (lo, hi)
         if (s.hip_speed_min is not None and s.ascent_hip_speed_min is not None
-                and float(getattr(self.terrain, "angle", 0.0)) >= ASCENT_ANGLE):
+                and float(self.terrain.angle) >= ASCENT_ANGLE):
             # the hip-speed margin of steep ascents (version 0.12.0)
             s.hip_speed_min = max(float(s.hip_speed_min), float(s.ascent_hip_speed_min))
         if len(s.min_duration) != len(seq):

@@ -110,14 +110,18 @@ def fall_cause(result, gait, robot=None, window: float = 1.5, heel_only: float =
     intervals = _contact_intervals(result.events, names, t_end)
     found = []
 
-    def phase(x):
-        """(step, domain) of the reference at the hip's progress x (the output controller's phase)."""
+    def ref_point(x):
+        """(step, reference point ``ref.at``) at the hip's progress x (the output controller's phase)."""
         prog = x - gait.q[0, 0]
         if ref.dx <= 0:
-            return 0, 0
+            return 0, ref.at(0, 0.0)
         step = max(int(prog // ref.dx), 0)
-        dom = ref.at(step, ref.tau_of_progress(prog - step * ref.dx))[4]
-        return step, dom
+        return step, ref.at(step, ref.tau_of_progress(prog - step * ref.dx))
+
+    def phase(x):
+        """(step, domain) of the reference at the hip's progress x."""
+        step, at = ref_point(x)
+        return step, at[4]
 
     def allowed(step, dom):
         nd = len(ref.seq.domains)
@@ -178,10 +182,7 @@ def fall_cause(result, gait, robot=None, window: float = 1.5, heel_only: float =
             found.append((float(t[k]), "rolled back", f"hip moving back at {-s_along:.2f} m/s at {t[k]:.2f} s"))
             break
     for k in range(k0, len(t)):
-        step, _ = phase(q[k, 0])
-        prog = q[k, 0] - gait.q[0, 0]
-        tau = ref.tau_of_progress(prog - step * ref.dx) if ref.dx > 0 else 0.0
-        e = q[k, 2] - ref.at(step, tau)[0][2]
+        e = q[k, 2] - ref_point(q[k, 0])[1][0][2]
         if abs(e) > pitch_error:
             found.append((float(t[k]), "torso", f"torso pitch {q[k, 2]:+.2f} rad, {e:+.2f} from the plan, "
                                                 f"at {t[k]:.2f} s"))

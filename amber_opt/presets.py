@@ -47,8 +47,9 @@ whatever the defaults become. Not the paper's. Every choice:
   slows to a stop or steps back in the plan itself; in simulation they stall
   there and fall back down the slope.
 * **The hip keeps moving forward**: ``hip_speed_min`` = 0.3 m/s (the default
-  from version 0.9.0), 0.5 on ramps rising 0.15 rad or more
-  (``ascent_hip_speed_min``, the default from version 0.12.0).
+  from version 0.9.0), 0.5 on ramps rising ``ascent_angle`` = 0.05 rad or
+  more (``ascent_hip_speed_min``, the default from version 0.12.0, then
+  from 0.15 rad; Ramp(0.1) too from 0.13.0).
 * **The torso swings at most +-0.15 rad** (``pitch_max`` =
   :data:`~amber_opt.nlp.settings.PITCH_MAX`, version 0.11.0, not a default):
   on Ramp(+-0.2) the paper's rule gives +-0.2; more Ramp(0.2) gaits walk

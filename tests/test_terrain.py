@@ -96,9 +96,10 @@ def test_pitch_range_rule():
             GaitNLP(Ramp(0.2), nodes=SMALL, pitch_max=bad)
 
 
-def test_steep_ascents_raise_the_hip_speed_margin():
-    """ascent_hip_speed_min (0.5 m/s): on a ramp rising at least ASCENT_ANGLE the hip-speed bound of
-    every node is raised to it; descents, gentle ramps, flat ground and stairs keep hip_speed_min;
+def test_ascents_raise_the_hip_speed_margin():
+    """ascent_hip_speed_min (0.5 m/s): on a ramp rising at least ascent_angle (0.05 rad) the hip-speed
+    bound of every node is raised to it; descents, gentler ramps, flat ground and stairs keep
+    hip_speed_min; ascent_angle moves the threshold (0.15: version 0.12.0's, Ramp(0.2) only);
     hip_speed_min=None (the paper's NLP) and ascent_hip_speed_min=None turn it off; a larger
     hip_speed_min wins; bad values are refused by name."""
     from amber_opt.nlp.settings import ASCENT_ANGLE, ASCENT_HIP_SPEED_MIN, HIP_SPEED_MIN
@@ -106,19 +107,25 @@ def test_steep_ascents_raise_the_hip_speed_margin():
     def vx_lb(nlp):
         return nlp.lb[nlp.layout.idx(nlp.layout.sl_v)[:, 0]]
 
-    steep = GaitNLP(Ramp(0.2), nodes=SMALL)
-    assert 0.2 >= ASCENT_ANGLE > 0.1
-    assert steep.settings.hip_speed_min == ASCENT_HIP_SPEED_MIN
-    assert np.all(vx_lb(steep) == ASCENT_HIP_SPEED_MIN)
-    for other in (Ramp(-0.2), Ramp(0.1), Flat(), Stairs(0.08, w=0.5)):
+    assert 0.1 >= ASCENT_ANGLE > 0.0
+    for ascent in (Ramp(0.2), Ramp(0.1)):
+        nlp = GaitNLP(ascent, nodes=SMALL)
+        assert nlp.settings.hip_speed_min == ASCENT_HIP_SPEED_MIN and np.all(vx_lb(nlp) == ASCENT_HIP_SPEED_MIN)
+    for other in (Ramp(-0.2), Ramp(-0.1), Ramp(0.04), Flat(), Stairs(0.08, w=0.5)):
         nlp = GaitNLP(other, nodes=SMALL)
         assert nlp.settings.hip_speed_min == HIP_SPEED_MIN and np.all(vx_lb(nlp) == HIP_SPEED_MIN), other
+    assert GaitNLP(Ramp(0.1), nodes=SMALL, ascent_angle=0.15).settings.hip_speed_min == HIP_SPEED_MIN
+    assert GaitNLP(Ramp(0.2), nodes=SMALL, ascent_angle=0.15).settings.hip_speed_min == ASCENT_HIP_SPEED_MIN
+    assert GaitNLP(Ramp(0.04), nodes=SMALL, ascent_angle=0.0).settings.hip_speed_min == ASCENT_HIP_SPEED_MIN
     assert GaitNLP(Ramp(0.2), nodes=SMALL, hip_speed_min=None).settings.hip_speed_min is None
     assert GaitNLP(Ramp(0.2), nodes=SMALL, ascent_hip_speed_min=None).settings.hip_speed_min == HIP_SPEED_MIN
     assert GaitNLP(Ramp(0.2), nodes=SMALL, hip_speed_min=0.7).settings.hip_speed_min == 0.7
     for bad in (0.0, -0.5, True, float("nan"), 5.0):
         with pytest.raises(ValueError, match="ascent_hip_speed_min"):
             GaitNLP(Ramp(0.2), nodes=SMALL, ascent_hip_speed_min=bad)
+    for bad in (-0.1, 2.0, True, float("nan"), "0.1"):
+        with pytest.raises(ValueError, match="ascent_angle"):
+            GaitNLP(Ramp(0.2), nodes=SMALL, ascent_angle=bad)
 
 
 @pytest.mark.parametrize("other", [Ramp(0.0), Stairs(0.0), Stairs(0.0, w=0.3, profile="literal")], ids=repr)

@@ -25,7 +25,7 @@ from .cost import CostOfTransport, ImpactLoss
 from .evaluation import Evaluator, structural_masks
 from .layout import Layout
 from .schedule import compile_schedule, impulse_points
-from .settings import ASCENT_ANGLE, Settings
+from .settings import Settings
 from .variables import variable_bounds, variable_scale
 
 
@@ -100,8 +100,8 @@ class GaitNLP:
                 lo, hi = max(lo, -float(s.pitch_max)), min(hi, float(s.pitch_max))
             s.pitch_range = (lo, hi)
         if (s.hip_speed_min is not None and s.ascent_hip_speed_min is not None
-                and float(self.terrain.angle) >= ASCENT_ANGLE):
-            # the hip-speed margin of steep ascents (version 0.12.0)
+                and float(self.terrain.angle) >= float(s.ascent_angle)):
+            # the hip-speed margin of ascents (version 0.12.0; from 0.05 rad in 0.13.0)
             s.hip_speed_min = max(float(s.hip_speed_min), float(s.ascent_hip_speed_min))
         if len(s.min_duration) != len(seq):
             raise ValueError(f"min_duration: expected {len(seq)} values, got {s.min_duration!r}")

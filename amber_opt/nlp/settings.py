@@ -19,10 +19,11 @@ TOE_ROLL_MAX = 0.3
 #: widest torso pitch (rad) of the "walk" preset (``pitch_max``): on Ramp(+-0.2) the paper's
 #: +-|alpha| becomes +-0.15, the flat ground's (version 0.11.0; not a default: measured both ways)
 PITCH_MAX = 0.15
-#: the hip-speed margin on steep ascents (``ascent_hip_speed_min``, m/s) and the slope from which it
-#: applies (``ASCENT_ANGLE``, rad): a ramp rising at least this steeply (version 0.12.0)
+#: the hip-speed margin on ascents (``ascent_hip_speed_min``, m/s, version 0.12.0) and the slope from
+#: which it applies (``ascent_angle``, rad): a ramp rising at least this steeply. 0.15 in 0.12.0
+#: (Ramp(0.2) only); 0.05 from 0.13.0, so that Ramp(0.1) has it too
 ASCENT_HIP_SPEED_MIN = 0.5
-ASCENT_ANGLE = 0.15
+ASCENT_ANGLE = 0.05
 
 
 @dataclass
@@ -225,15 +226,23 @@ class Settings:
         0.081 against 0.064. 0.3 m/s is about a third of the flat gaits' mean
         speed; 0.4 did no better.
     ascent_hip_speed_min : float or None, default :data:`ASCENT_HIP_SPEED_MIN` (0.5)
-        On a ramp rising at least :data:`ASCENT_ANGLE` (0.15 rad; of the
-        paper's terrains, Ramp(0.2)), ``hip_speed_min`` is raised to this
-        (m/s); it has no effect where ``hip_speed_min`` is None (the paper's
-        NLP) or elsewhere. A margin for walking the gait, version 0.12.0: the
-        cheapest Ramp(0.2) gaits fell because the robot reached the strike too
-        slowly to carry its weight over the front heel (``fall_cause``: heel
-        only, stall); on Ramp(0.2) runs 0-19, 17 of 20 walk 20 steps with it
-        and the best verified gait walks (COT 0.1850), against 15 of 20 and a
-        falling best (0.1844) at 0.3 (benchmarks/README.md, "Version 0.12.0").
+        On a ramp rising at least ``ascent_angle``, ``hip_speed_min`` is
+        raised to this (m/s); it has no effect where ``hip_speed_min`` is None
+        (the paper's NLP) or elsewhere. A margin for walking the gait, version
+        0.12.0: the cheapest ascent gaits fell because the robot reached the
+        strike too slowly to carry its weight over the front heel
+        (``fall_cause``: heel only, stall). Measured on runs 0-19 of Ramp(0.2):
+        17 of 20 walk 20 steps and the best verified gait walks (COT 0.1850),
+        against 15 of 20 and a falling best (0.1844) at 0.3; on runs 0-9 of
+        Ramp(0.1): 10 of 10 converge and walk, best COT 0.1095, against 9
+        converged, 5 walking, best 0.1161 at 0.3 (benchmarks/README.md,
+        "Version 0.12.0" and "Version 0.13.0").
+    ascent_angle : float, default :data:`ASCENT_ANGLE` (0.05)
+        The slope (rad) from which a ramp counts as an ascent for
+        ``ascent_hip_speed_min``. Of the paper's terrains, Ramp(0.1) and
+        Ramp(0.2) (0.15 in version 0.12.0: Ramp(0.2) only). Flat ground,
+        descents and stairs (whose treads are level) keep ``hip_speed_min``:
+        on flat ground a stronger margin (0.4) was measured less robust.
     swing_clearance : float, default 0.0
         Least terrain distance (m) of the swinging foot's points in the middle
         third (by nodes) of its swing, the nodes at which that foot has no
@@ -297,6 +306,7 @@ class Settings:
     touchdown_speed: float | None = None
     hip_speed_min: float | None = HIP_SPEED_MIN
     ascent_hip_speed_min: float | None = ASCENT_HIP_SPEED_MIN
+    ascent_angle: float = ASCENT_ANGLE
     normal_force_min: float = 0.0
     swing_clearance: float = 0.0
     cost_impacts: bool = False
@@ -410,6 +420,9 @@ class Settings:
                               or not 0.0 < v < self.base_speed):
             raise ValueError(f"ascent_hip_speed_min: expected a speed in (0, base_speed) = "
                              f"(0, {self.base_speed:g}) m/s or None, got {v!r}")
+        v = self.ascent_angle
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < math.pi / 2:
+            raise ValueError(f"ascent_angle: expected a slope in [0, pi/2) rad, got {v!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

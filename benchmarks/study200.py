@@ -49,6 +49,13 @@ The studies in ``results/``:
 * ``study200_v0100/``: version 0.10.0 (the toe-roll cap ``toe_roll_max=0.3`` by
   default on top of the margin; the NLP of 0.9.0's walk preset), ``--simulate 20``,
   in pieces like 0.9.0's.
+* ``study200_v0110/``: version 0.11.0 on the AMD EPYC (AVX2) machine, Ramp(0.2)
+  runs 0-19 and Ramp(-0.2) (benchmarks/README.md, "Version 0.11.0").
+* ``study200_v0120/``: version 0.12.0 on the same machine, a piece of every
+  Table II terrain (runs 0-9; Ramp(0.2) runs 0-99), ``--simulate 20 --best 1``:
+  the table of "Version 0.13.0" in benchmarks/README.md. ``study200_v0120_hip05/``
+  (Ramp(0.2), ``--set hip_speed_min=0.5``) and ``study200_v0120_r01_hip05/``
+  (Ramp(0.1), the same) measured the ascent margin before it became a default.
 """
 from __future__ import annotations
 

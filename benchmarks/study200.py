@@ -106,13 +106,23 @@ def resolve_run(terrain, r, rec):
     return g, bool(g.success and abs(g.cot - rec["cot"]) <= 1e-9 * max(1.0, abs(rec["cot"])))
 
 
+def kept_run(path):
+    """The study run index a kept best-gait file was solved from (None: no such file or record)."""
+    import numpy as np
+    from amber_opt.result import read_meta
+    if not path.exists():
+        return None
+    with np.load(path, allow_pickle=False) as z:
+        return (read_meta(z).get("study_record") or {}).get("index")
+
+
 def save_best(name, terrain, r, k):
     best_dir = OUT / "best"
     best_dir.mkdir(parents=True, exist_ok=True)
     ranked = sorted(r.verified, key=lambda rec: rec["cot"])[:k]
     for j, rec in enumerate(ranked):
         path = best_dir / f"{slug(name)}_{j}.npz"
-        if path.exists():
+        if kept_run(path) == rec["index"]:  # kept already; a grown sweep may have a new rank j
             continue
         g, same = resolve_run(terrain, r, rec)
         g.save(path, extra=dict(study_record=rec, reproduced=bool(same)))

@@ -243,6 +243,8 @@ class Settings:
         Ramp(0.2) (0.15 in version 0.12.0: Ramp(0.2) only). Flat ground,
         descents and stairs (whose treads are level) keep ``hip_speed_min``:
         on flat ground a stronger margin (0.4) was measured less robust.
+        ``ascent_angle=0`` gives every level or rising terrain the margin
+        (flat ground and stairs included).
     swing_clearance : float, default 0.0
         Least terrain distance (m) of the swinging foot's points in the middle
         third (by nodes) of its swing, the nodes at which that foot has no

@@ -104,9 +104,7 @@ class OutputController:
             return pins
         # the points the schedule allows: active in the reference's domain or the next one
         # (a strike that came early); a point due to lift is left free
-        nd = len(ref.seq.domains)
-        nxt_step, nxt = (step, dom + 1) if dom + 1 < nd else (step + 1, 0)
-        allowed = set(pins) | set(ref.active(nxt_step, nxt))
+        allowed = ref.allowed(step, dom)
         touching = {c for c in range(r.nc) if ctx["contact"][c]}
         if rule == "touching":  # touching the ground at this instant
             return sorted(touching & allowed)

@@ -30,6 +30,7 @@ else shows. A run that did not fall has the cause ``""``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -118,23 +119,20 @@ def fall_cause(result, gait, robot=None, window: float = 1.5, heel_only: float =
         step = max(int(prog // ref.dx), 0)
         return step, ref.at(step, ref.tau_of_progress(prog - step * ref.dx))
 
-    def phase(x):
-        """(step, domain) of the reference at the hip's progress x."""
-        step, at = ref_point(x)
-        return step, at[4]
-
-    def allowed(step, dom):
-        nd = len(ref.seq.domains)
-        nxt = (step, dom + 1) if dom + 1 < nd else (step + 1, 0)
-        return set(ref.active(step, dom)) | set(ref.active(*nxt))
+    @lru_cache(maxsize=None)
+    def ref_k(k):
+        """(step, domain, planned torso pitch) of the reference at sample k, worked out once."""
+        step, at = ref_point(q[k, 0])
+        return step, at[4], at[0][2]
 
     # early touchdown: a strike the reference does not expect
     for te, name, kind in result.events:
         if kind != "touchdown" or te < max(t_lo, 0.05) or te > t_end:
             continue
         c = names.index(name)
-        step, dom = phase(float(np.interp(te, t, q[:, 0])))
-        if c not in allowed(step, dom):
+        step, at = ref_point(float(np.interp(te, t, q[:, 0])))
+        dom = at[4]
+        if c not in ref.allowed(step, dom):
             found.append((te, "early touchdown", f"{name} touched the ground at {te:.2f} s in domain "
                                                  f"{dom + 1} of step {step}, which does not load it"))
     # heel only: a foot on its heel with its toe up while the reference loads the toe
@@ -147,7 +145,7 @@ def fall_cause(result, gait, robot=None, window: float = 1.5, heel_only: float =
         for k in range(len(t)):
             tk = t[k]
             bad = (_touching(intervals[heel], tk) and not _touching(intervals[toe], tk)
-                   and ct in set(ref.active(*phase(q[k, 0]))))
+                   and ct in ref.active(*ref_k(k)[:2]))
             if bad and start is None:
                 start = tk
             if (not bad or k == len(t) - 1) and start is not None:
@@ -182,7 +180,7 @@ def fall_cause(result, gait, robot=None, window: float = 1.5, heel_only: float =
             found.append((float(t[k]), "rolled back", f"hip moving back at {-s_along:.2f} m/s at {t[k]:.2f} s"))
             break
     for k in range(k0, len(t)):
-        e = q[k, 2] - ref_point(q[k, 0])[1][0][2]
+        e = q[k, 2] - ref_k(k)[2]
         if abs(e) > pitch_error:
             found.append((float(t[k]), "torso", f"torso pitch {q[k, 2]:+.2f} rad, {e:+.2f} from the plan, "
                                                 f"at {t[k]:.2f} s"))

@@ -57,3 +57,10 @@ class Reference:
         if step % 2 == 1:
             idx = [int(self.r.relabel.contact_perm[i]) for i in idx]
         return idx
+
+    def allowed(self, step, dom):
+        """Contact indices active in domain ``dom`` of step ``step`` or in the domain after it: the
+        points the reference lets touch the ground now (a strike may come early)."""
+        nd = len(self.seq.domains)
+        nxt = (step, dom + 1) if dom + 1 < nd else (step + 1, 0)
+        return set(self.active(step, dom)) | set(self.active(*nxt))

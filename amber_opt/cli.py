@@ -213,7 +213,7 @@ def _table2(args) -> int:
     store = args.store or ("runs/table2" if args.preset is None else f"runs/table2_{args.preset}")
     res = table2(seeds=args.seeds, store=store, terrains=terrains, nodes=nodes, workers=args.workers,
                  executor=_executor(args), progress=not args.quiet, preset=args.preset, simulate=args.simulate,
-                 **parse_kv(args.set, "--set"))
+                 ipopt_options=parse_kv(args.ipopt, "--ipopt") or None, **parse_kv(args.set, "--set"))
     print(format_table2(res))
     if plot is not None:
         from .plots import cot_histogram
@@ -297,6 +297,10 @@ def _check(args) -> int:
     print(f"{args.gait}: {gait!r}")
     rep = verify(gait)
     print(rep)
+    if not gait.success:
+        print(f"not converged: IPOPT's status is {gait.status} ({gait.status_code}); the checks above are of "
+              "its last iterate")
+        return 1
     return 0 if rep.ok else 1
 
 
@@ -386,6 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to run on")
     t.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                    help="NLP settings for every terrain (see amber_opt.nlp.Settings)")
+    t.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE", help="IPOPT options for every run")
     _preset_option(t)
     t.add_argument("--simulate", type=NONNEG_INT, default=0, metavar="STEPS",
                    help="walk every converged gait STEPS steps in MuJoCo; the rows are the best gaits that walked "
@@ -423,9 +428,10 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--rate", type=POS_FLOAT, default=1000.0, help="samples per second (default 1000)")
     ex.set_defaults(func=_export)
 
-    ck = sub.add_parser("check", help="verify a gait (dynamics, penetration, cone, periodicity, COT)",
-                        formatter_class=RD, description="Run verify() on a gait; exit 0 if every check passes, 1 if not.\n"
-                                                        "example: amber-opt check gait.npz")
+    ck = sub.add_parser("check", help="verify a gait (dynamics at and between nodes, contacts, periodicity, "
+                                      "COT of the motion, energy)",
+                        formatter_class=RD, description="Run verify() on a gait; exit 0 if it converged and every "
+                                                        "check passes, 1 if not.\nexample: amber-opt check gait.npz")
     ck.add_argument("gait", help="gait file (.npz)")
     ck.set_defaults(func=_check)
     return p

@@ -151,26 +151,54 @@ def _title(gait):
             f"{'' if gait.success else '  [NOT CONVERGED: ' + gait.status + ']'}")
 
 
+def _dense(gait, samples: int = 16):
+    """The motion between the nodes for plotting: t, q (cubic through (q, v)) and u (quadratic
+    through each interval's three nodes), ``samples`` points per interval."""
+    from .hermite_simpson import hermite, quadratic_weights
+    from .motion import intervals
+    s = np.linspace(0.0, 1.0, samples + 1)
+    w = quadratic_weights(s)
+    T, Q, U = [], [], []
+    for _, k0, km, k1 in intervals(gait.nodes):
+        h = gait.t[k1] - gait.t[k0]
+        T.append(gait.t[k0] + h * s)
+        Q.append(hermite(gait.q[k0], gait.v[k0], gait.q[k1], gait.v[k1], h, s))
+        U.append(w[0][:, None] * gait.u[k0] + w[1][:, None] * gait.u[km] + w[2][:, None] * gait.u[k1])
+        T.append([np.nan]); Q.append(np.full((1, gait.q.shape[1]), np.nan)); U.append(np.full((1, gait.u.shape[1]), np.nan))
+    return np.concatenate(T), np.vstack(Q), np.vstack(U)
+
+
 def joints(gait, out=None):
-    """Joint angles, torso pitch and torques against time, domains shaded."""
+    """Joint angles, torso pitch and torques against time, domains shaded: the motion between
+    the nodes as lines (q on its cubic, u on its quadratic), the nodes as dots; each joint
+    keeps one colour in both panels (left leg solid, right leg dashed)."""
     plt = pyplot()
     from .export import column_names
     r = _robot(gait)
     qn, _, _, _ = column_names(r, gait)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    color = {i: colors[(i - 2) % len(colors)] for i in range(2, len(qn))}
+    style = {i: "--" if qn[i].startswith("r_") else "-" for i in range(2, len(qn))}
+    T, Q, U = _dense(gait)
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax = axes[0]
     _domain_bands(ax, gait)
     for i in range(2, len(qn)):
-        ax.plot(gait.t, gait.q[:, i], lw=1.4, label=qn[i], ls="-" if i < 6 or i == 2 else "--")
+        ax.plot(T, Q[:, i], lw=1.3, color=color[i], ls=style[i], label=qn[i])
+        ax.plot(gait.t, gait.q[:, i], ".", ms=2.5, color=color[i])
     ax.set_ylabel("angle (rad)")
     ax.legend(ncol=4, fontsize=7, loc="lower left")
     ax.set_title(_title(gait), fontsize=9, pad=14)
     ax = axes[1]
     _domain_bands(ax, gait, labels=False)
     for k, i in enumerate(r.actuated):
-        ax.plot(gait.t, gait.u[:, k], lw=1.2, label=qn[i], ls="-" if k < 3 else "--")
+        ax.plot(T, U[:, k], lw=1.2, color=color[i], ls=style[i], label=qn[i])
+        ax.plot(gait.t, gait.u[:, k], ".", ms=2.5, color=color[i])
     lim = float(np.max(r.torque_limit))
-    ax.axhline(lim, color="r", lw=0.6, ls=":"); ax.axhline(-lim, color="r", lw=0.6, ls=":")
+    for y in (lim, -lim):
+        ax.axhline(y, color="r", lw=0.6, ls=":")
+    ax.text(0.995, lim, f"torque limit +-{lim:g} N m", transform=ax.get_yaxis_transform(), ha="right", va="bottom",
+            fontsize=7, color="r")
     ax.set_ylabel("torque (N m)")
     ax.set_xlabel("time (s)")
     ax.legend(ncol=3, fontsize=7, loc="lower left")

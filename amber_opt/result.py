@@ -156,12 +156,31 @@ class GaitResult:
             return q
         return q, swap(v, R.v), swap(a, R.v), swap(u, R.u)
 
+    def motion(self, robot=None):
+        """The figures of the motion between the nodes (:func:`amber_opt.motion.analyse_motion`:
+        its COT, work, dynamics residual, energy balance), computed once, then cached."""
+        m = self.__dict__.get("_motion")
+        if m is None:
+            from .motion import analyse_motion
+            m = self.__dict__["_motion"] = analyse_motion(self, robot)
+        return m
+
+    @property
+    def cot_motion(self) -> float:
+        """Eq. 11 on the motion between the nodes (:meth:`motion`), the COT the
+        gait's motion costs; ``cot`` is the cost's quadrature of it."""
+        return float(self.motion().cot)
+
     @property
     def cot_variants(self) -> dict:
         """COT in other papers' definitions (``positive_work``,
-        ``with_impact_losses``) with ``impact_loss`` and ``energy`` in J; see
-        :func:`amber_opt.solve.cot_variants`. Empty for files written before."""
-        return dict(self.stats.get("cot_variants", {}))
+        ``with_impact_losses``) with ``impact_loss`` and ``energy`` in J, and
+        ``motion``, Eq. 11 on the motion between the nodes; see
+        :func:`amber_opt.solve.cot_variants`."""
+        out = dict(self.stats.get("cot_variants", {}))
+        if "motion" not in out and self.q is not None and len(self.q):
+            out["motion"] = self.cot_motion
+        return out
 
     def summary(self) -> str:
         dt = ", ".join(f"{d:.4g}" for d in self.dt)
@@ -169,8 +188,9 @@ class GaitResult:
         lines = [
             f"status        {self.status} ({self.status_code}){'' if self.success else '  [NOT CONVERGED]'}",
             f"terrain       {self.terrain!r}   nodes {tuple(self.nodes)}   seed {self.seed}",
-            f"COT           {self.cot:.4f}" + (f"   (positive work only {cv['positive_work']:.4f}, with impact losses "
-                                                  f"{cv['with_impact_losses']:.4f})" if cv else ""),
+            f"COT           {self.cot:.4f}" + (f"   (of the motion {cv['motion']:.4f}; positive work only "
+                                                  f"{cv['positive_work']:.4f}, with impact losses "
+                                                  f"{cv['with_impact_losses']:.4f})" if "positive_work" in cv else ""),
             f"speed         {self.speed:.3f} m/s   step length {self.step_length:.3f} m   step time {self.step_time:.3f} s",
             f"dt            [{dt}] s",
             f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",

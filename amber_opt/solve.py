@@ -2,8 +2,8 @@
 
 IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
 with 25 pairs (no second derivatives), MUMPS with the AMD ordering
-(``mumps_pivot_order=0``: about a quarter less time per iteration than MUMPS's
-automatic choice, METIS, on this KKT system), at most 1000 iterations (a run
+(``mumps_pivot_order=0``: less time per iteration than METIS, AMF, QAMD or
+MUMPS's automatic choice on this KKT system), at most 1500 iterations (a run
 past them ends as ``Maximum_Iterations_Exceeded``, a recorded failure; what
 the cap costs is in benchmarks/README.md), no licence banner (``sb``),
 adaptive barrier update, user scaling from
@@ -19,7 +19,7 @@ import traceback
 
 import numpy as np
 
-from .hermite_simpson import cost_of_transport, simpson_factors
+from .hermite_simpson import cost_of_transport
 from .machine import machine_id
 from .model import RobotModel
 from .nlp import GaitNLP
@@ -37,7 +37,7 @@ DEFAULT_IPOPT = dict(
     mumps_pivot_order=0,
     tol=1e-3,
     constr_viol_tol=1e-6,
-    max_iter=1000,
+    max_iter=1500,
     max_wall_time=300.0,
     print_level=0,
     sb="yes",
@@ -355,27 +355,32 @@ def physical_cot(nlp: GaitNLP, x) -> float:
     d = r.com(X[g1, L.sl_q])[0] - r.com(X[g0, L.sl_q])[0]
     if not d > 0:
         return float("nan")
-    return cost_of_transport(X[:, L.sl_u], X[:, L.sl_v][:, r.actuated], x[L.dt_idx], nlp.nodes, r.weight, d)
+    return cost_of_transport(X[:, L.sl_u], X[:, L.sl_v][:, r.actuated], x[L.dt_idx], nlp.nodes, r.weight, d,
+                             a_act=X[:, L.sl_a][:, r.actuated], sub=nlp.settings.power_subintervals)
 
 
 def cot_variants(nlp: GaitNLP, x) -> dict:
     """COT in the definitions other papers use, beside Eq. 11's (all over m g d,
-    d the COM travel, Simpson's rule over the nodes):
+    d the COM travel, by the cost's quadrature of the power):
 
     * ``positive_work``: only positive actuator work, sum_i max(u_i v_i, 0);
     * ``with_impact_losses``: Eq. 11's |u_i v_i| plus the kinetic energy the
       impacts dissipate (``impact_loss``, J: 1/2 v-^T M v- - 1/2 v+^T M v+ at
       every transition with a strike);
-    * ``impact_loss`` (J) and ``energy`` (J, Eq. 9) themselves."""
+    * ``impact_loss`` (J) and ``energy`` (J, Eq. 9) themselves.
+
+    :func:`build_result` adds ``motion``, Eq. 11 on the motion between the
+    nodes (:mod:`amber_opt.motion`)."""
+    from .hermite_simpson import power_integrals
     from .nlp.cost import ImpactLoss
     L, r = nlp.layout, nlp.robot
     X = L.node_view(np.asarray(x, float))
     g0, g1 = L.domain_nodes[0][0], L.domain_nodes[-1][-1]
     d = r.com(X[g1, L.sl_q])[0] - r.com(X[g0, L.sl_q])[0]
-    P = X[:, L.sl_u] * X[:, L.sl_v][:, r.actuated]
-    w = simpson_factors(nlp.nodes) * np.repeat(np.asarray(x, float)[L.dt_idx], nlp.nodes)
-    energy = float(np.sum(w * np.abs(P).sum(axis=1)))
-    positive = float(np.sum(w * np.maximum(P, 0.0).sum(axis=1)))
+    act = r.actuated
+    w = power_integrals(X[:, L.sl_u], X[:, L.sl_v][:, act], np.asarray(x, float)[L.dt_idx], nlp.nodes,
+                        a_act=X[:, L.sl_a][:, act], sub=nlp.settings.power_subintervals)
+    energy, positive = w["abs"], w["positive"]
     loss = nlp.cost.impacts.value(x) if nlp.cost.impacts is not None else ImpactLoss(L, r, nlp.seq).value(x)
     mgd = r.weight * d if d > 0 else float("nan")
     return dict(eq11=float(energy / mgd), positive_work=float(positive / mgd),
@@ -409,7 +414,7 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
     F = fn[..., None] * nlp.nvec + fx[..., None] * nlp.t
     step_time = float(sum(durations))
     step_length = float(q[-1, 0] - q[0, 0])
-    return GaitResult(
+    g = GaitResult(
         success=bool(success), status=status, status_code=int(status_code), iterations=int(iterations),
         solve_time=float(solve_time), max_violation=max_violation, cot=physical_cot(nlp, x),
         cot_objective=float(nlp.objective(x)),
@@ -421,3 +426,5 @@ def build_result(nlp: GaitNLP, x, success, status, status_code, iterations, solv
         durations=np.array(durations),
         sequence=nlp.seq.to_dict(),
         robot_spec=dict(r.spec) if r.spec else None)
+    g.stats["cot_variants"]["motion"] = g.motion(r).cot
+    return g

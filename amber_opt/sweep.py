@@ -9,7 +9,9 @@ were.
 Store layout (``DIR``)::
 
     sweep.json         the parameters every run shares (terrain repr, nodes,
-                       settings, IPOPT options, guess kind, package version)
+                       NLP settings resolved for the terrain, IPOPT options over
+                       the defaults, guess kind, store format; the package version
+                       that made it is recorded but not compared)
     run_000012.npz     run 12: its parameters and result (GaitResult.save
                        format; trajectories kept for converged runs only,
                        and not at all with keep_trajectories=False)
@@ -52,9 +54,11 @@ from .terrain import as_terrain, terrain_from_repr
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
                  "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
                  "walks", "sim_steps", "sim_reason", "sim_saturation", "refined", "machine",
-                 "sim_cause", "sim_cause_detail")
+                 "sim_cause", "sim_cause_detail", "cot_motion", "residual", "energy_balance")
 
-DEFAULT_WALL_TIME = 300.0
+DEFAULT_WALL_TIME = 900.0  # s: above the slowest run's 1500 iterations, so the cap decides, not the CPU
+#: the store's format (sweep.json and run files); a store of another format is refused
+STORE_FORMAT = 1
 
 
 class StoreMismatch(ValueError):
@@ -86,7 +90,8 @@ def _solve_run(params: dict, i: int):
         if g.success:  # every converged run is checked independently (verify), here in the worker
             from .verify import verify
             rep = verify(g)
-            g.stats["verify"] = dict(ok=bool(rep.ok), failed=[c.name for c in rep.checks if not c.passed])
+            g.stats["verify"] = dict(ok=bool(rep.ok), failed=[c.name for c in rep.checks if not c.passed],
+                                     values={c.name: float(c.value) for c in rep.checks})
             if params.get("simulate"):  # and walked in MuJoCo (the default controller, undisturbed)
                 from .sim.validate import walk_test
                 g.stats["walk"] = walk_test(g, steps=int(params["simulate"])).as_record()
@@ -101,7 +106,10 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
     ``verify_failed`` the names of the checks it failed; ``walks``, ``sim_steps``,
     ``sim_reason``, ``sim_saturation``, ``sim_cause``, ``sim_cause_detail``: the closed-loop
     result of a sweep with ``simulate=N`` (None otherwise, and for runs that did not converge;
-    the cause is :func:`amber_opt.sim.diagnose.fall_cause`'s, version 0.12.0);
+    the cause is :func:`amber_opt.sim.diagnose.fall_cause`'s);
+    ``cot_motion``: Eq. 11 on the motion between the nodes (:mod:`amber_opt.motion`),
+    ``residual`` its largest between-node dynamics residual (N m), ``energy_balance``
+    its energy balance over the step relative to m g d or m g |dz| (converged runs; None otherwise);
     ``refined``: how many times between-node refinement solved the run again
     (``Settings.refine``; None when it was off); ``machine``: where the run was solved
     (:func:`amber_opt.machine.machine_id`; the solve's path depends on the CPU)."""
@@ -111,7 +119,8 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    refined=None, machine=None, **walk)
+                    refined=None, machine=None, cot_motion=math.nan, residual=math.nan, energy_balance=math.nan,
+                    **walk)
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
     if w is not None:
@@ -122,7 +131,19 @@ def _record(i: int, seed: int, g=None, error: str | None = None, status: str | N
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
                 verify_failed=[] if ver is None else list(ver["failed"]), error=g.error,
-                refined=_refined(g), machine=g.stats.get("machine"), **walk)
+                refined=_refined(g), machine=g.stats.get("machine"), **_motion_fields(g), **walk)
+
+
+def _motion_fields(g) -> dict:
+    """cot_motion, residual, energy_balance of a run (NaN where not converged or not recorded)."""
+    out = dict(cot_motion=math.nan, residual=math.nan, energy_balance=math.nan)
+    if not g.success:
+        return out
+    out["cot_motion"] = float(g.stats.get("cot_variants", {}).get("motion", math.nan))
+    vals = (g.stats.get("verify") or {}).get("values", {})
+    out["residual"] = float(vals.get("between-node dynamics", math.nan))
+    out["energy_balance"] = float(vals.get("energy balance (rel)", math.nan))
+    return out
 
 
 def _refined(g) -> int | None:
@@ -236,15 +257,23 @@ def _run_path(store: Path, i: int) -> Path:
 
 
 def _params(terrain, seed, nodes, guess, settings, ipopt_options, robot=None) -> dict:
+    """What a store's runs are determined by (its identity, ``sweep.json``): the terrain, base seed,
+    nodes, guess kind, the NLP settings resolved for the terrain (every default written out),
+    the IPOPT options over the defaults, the robot, and the store format. The package version is
+    recorded (``made_by``) but not compared: a release that leaves the NLP as it was resumes a
+    store; one that changes it is refused, naming what changed."""
     from ._version import __version__
     from .nlp.problem import check_nodes
     from .nlp.settings import Settings
-    Settings.from_kwargs(**settings)  # bad settings fail here, naming the field, before any worker starts
+    from .solve import DEFAULT_IPOPT
+    resolved = Settings.from_kwargs(**settings).for_terrain(terrain)  # bad settings fail here, naming the field
     check_nodes(nodes, 4)
-    out = dict(terrain=repr(terrain), seed=int(seed), nodes=[int(k) for k in nodes], guess=str(guess),
-               settings=json.loads(json.dumps(settings)), ipopt_options=json.loads(json.dumps(ipopt_options)),
-               version=__version__)
-    if robot is not None:  # the default robot (AMBER 3, 33.4 kg) is left out, so older stores still match
+    ipopt = dict(DEFAULT_IPOPT)
+    ipopt.update(ipopt_options)
+    out = dict(store_format=STORE_FORMAT, terrain=repr(terrain), seed=int(seed), nodes=[int(k) for k in nodes],
+               guess=str(guess), settings=json.loads(json.dumps(settings)), nlp=json.loads(json.dumps(resolved.as_dict())),
+               ipopt_options=json.loads(json.dumps(ipopt)), made_by=__version__)
+    if robot is not None:  # the default robot (AMBER 3, 33.4 kg) is left out
         from .model import RobotModel
         if not isinstance(robot, RobotModel):
             raise TypeError(f"robot: expected a RobotModel, got {type(robot).__name__}")
@@ -254,16 +283,36 @@ def _params(terrain, seed, nodes, guess, settings, ipopt_options, robot=None) ->
     return out
 
 
+#: recorded in sweep.json but not part of a store's identity
+_NOT_IDENTITY = ("made_by", "settings")
+
+
+def _differences(have: dict, want: dict, prefix="") -> list:
+    """``name: stored X, asked Y`` for every entry that differs (nested dicts by their keys)."""
+    out = []
+    for k in list(want) + [k for k in have if k not in want]:
+        a, b = have.get(k), want.get(k)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _differences(a, b, f"{prefix}{k}.")
+        elif a != b:
+            out.append(f"{prefix}{k}: stored {a!r}, asked {b!r}")
+    return out
+
+
 def _load_store(store: Path, params: dict) -> dict:
-    """Records already in the store, after checking its parameters."""
+    """Records already in the store, after checking its identity (:func:`_params`)."""
     man = store / "sweep.json"
     if man.exists():
         have = json.loads(man.read_text())
-        diff = [k for k in list(params) + [k for k in have if k not in params] if have.get(k) != params.get(k)]
+        if have.get("store_format") != params["store_format"]:
+            raise StoreMismatch(f"store: {str(store)!r} is of store format {have.get('store_format', 0)!r} "
+                                f"(made by amber_opt {have.get('made_by', have.get('version', '?'))}), this "
+                                f"version reads format {params['store_format']}; use another store")
+        diff = _differences({k: v for k, v in have.items() if k not in _NOT_IDENTITY},
+                            {k: v for k, v in params.items() if k not in _NOT_IDENTITY})
         if diff:
-            k = diff[0]
-            raise StoreMismatch(f"store: {str(store)!r} holds runs made with other parameters "
-                                f"({k}: stored {have.get(k)!r}, asked {params.get(k)!r}); use another store")
+            raise StoreMismatch(f"store: {str(store)!r} holds runs of another NLP or study ("
+                                + "; ".join(diff[:5]) + ("; ..." if len(diff) > 5 else "") + "); use another store")
     elif any(store.glob("run_*.npz")):
         raise StoreMismatch(f"store: {str(store)!r} holds run files but no sweep.json; use another store")
     else:
@@ -331,7 +380,7 @@ def sweep(terrain, n: int = 200, seed: int = 0, store="runs/sweep", executor: Ex
     nodes : tuple of odd int, default (21, 21, 21, 5)
     progress : bool, default True
         A tqdm bar: runs done, converged so far, best COT, ETA.
-    max_wall_time : float, default 300
+    max_wall_time : float, default 900
         Per-run wall-time limit (s), IPOPT's ``max_wall_time``.
     guess : str, default "rand"
         Guess kind (see :meth:`GaitNLP.random_guess`).

@@ -17,8 +17,30 @@ own residual vector):
 * normal forces >= 0 and inside the friction cone;
 * periodicity: ``R q_start`` vs ``q_end`` (x excluded, terrain rise
   removed), and velocities through the transition map;
-* COT recomputed: Simpson's rule (Eq. 10) on |u_i v_i|, divided by m g d
-  with d the COM travel, vs the reported COT.
+* COT recomputed: the cost's quadrature of |u_i v_i| (Eq. 10, or the
+  finer rule of ``power_subintervals``), divided by m g d with d the COM
+  travel, vs the reported COT.
+
+And on the motion the nodes describe (:mod:`amber_opt.motion`: the
+Hermite-Simpson interpolant, integrated on 64 sub-intervals of every
+interval), so that a gait cannot pass by what it does at its nodes alone:
+
+* COT of the motion: Eq. 11 on the motion vs the reported COT;
+* between-node dynamics: the largest residual of Eq. 4 on the motion (N m;
+  N on the base's x and z), limit a share of the torque bound;
+* energy balance: kinetic and potential energy change against the work of
+  the actuators and the contact forces and the impact losses, over the step,
+  relative to m g d on level ground and m g |dz| on a rise or fall;
+* energy bound: the positive actuator work covers the rise (m g dz) on an
+  ascent; the negative work and the impact losses absorb the fall
+  (m g |dz|) on a descent; for the reported (quadrature) figures and the
+  motion's;
+* torque limit and friction cone between nodes: the torques' and contact
+  forces' quadratics stay within the torque limit and the cone (to a share
+  of the torque bound and of the weight);
+* forward simulation: every interval simulated from its first knot (the
+  contact-constrained dynamics with the same torques) ends within a
+  tolerance of its last knot (m, rad).
 """
 from __future__ import annotations
 
@@ -27,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .hermite_simpson import hermite, mechanical_energy
+from .motion import analyse_motion
 from .terms import NodeTerms
 
 
@@ -61,14 +84,33 @@ class Report:
         return "\n".join(str(c) for c in self.checks) + f"\n{'all checks passed' if self.ok else 'SOME CHECKS FAILED'}"
 
 
+#: default limits of the checks on the motion (module docstring)
+MOTION_COT_RTOL = 0.05
+RESIDUAL_SHARE = 0.05
+ENERGY_RTOL = 0.01
+SIM_GAP_TOL = 0.02
+FORCE_SHARE = 0.01
+
+
 def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penetration_tol: float | None = None,
-           drift_tol: float | None = None, cot_rtol: float = 0.01, periodic_tol: float = 1e-6) -> Report:
+           drift_tol: float | None = None, cot_rtol: float = 0.01, periodic_tol: float = 1e-6,
+           motion_cot_rtol: float = MOTION_COT_RTOL, residual_share: float = RESIDUAL_SHARE,
+           energy_rtol: float = ENERGY_RTOL, sim_gap_tol: float = SIM_GAP_TOL) -> Report:
     """Check a GaitResult; returns a :class:`Report` (``report.ok``).
 
     ``penetration_tol`` and ``drift_tol`` default to the gait's drift band
     (``band_position`` for the index1 transcription) plus 1e-5 m for the
     sampling between nodes, and 1e-4 m for the exact transcriptions.
+    ``motion_cot_rtol``: how far the COT of the motion may be from the
+    reported one (relative); ``residual_share``: the between-node dynamics
+    residual allowed, as a share of the largest torque bound;
+    ``energy_rtol``: the energy balance and bounds, relative to m g d (level)
+    or m g |dz|; ``sim_gap_tol``: how far (m, rad) an interval's forward
+    simulation may end from its last knot.
     """
+    from .result import GaitResult
+    if not isinstance(gait, GaitResult):
+        raise TypeError(f"gait: expected a GaitResult (GaitResult.load(path) reads a file), got {gait!r}")
     s = gait.settings or {}
     band = s.get("band_position", 1e-4) if s.get("transcription") == "index1" else 1e-4
     penetration_tol = band + 1e-5 if penetration_tol is None else penetration_tol
@@ -134,12 +176,54 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
     per = float(np.abs(dq[1:]).max())
     checks.append(Check("periodicity (q)", per, periodic_tol, per <= periodic_tol, ""))
     # COT recomputed by Simpson's rule on |u v|
-    energy = mechanical_energy(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes)
+    energy = mechanical_energy(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes,
+                               a_act=gait.a[:, robot.actuated], sub=int(s.get("power_subintervals", 2)))
     d = robot.com(q1)[0] - robot.com(q0)[0]
     cot = energy / (robot.weight * d)
     rel = abs(cot - gait.cot) / max(abs(gait.cot), 1e-12)
     checks.append(Check("COT recomputed (rel)", rel, cot_rtol, rel <= cot_rtol, f"(COT {cot:.4g})"))
+    checks += _motion_checks(gait, robot, motion_cot_rtol, residual_share, energy_rtol, sim_gap_tol)
     return Report(checks)
+
+
+def _motion_checks(gait, robot, cot_rtol, residual_share, energy_rtol, sim_gap_tol) -> list:
+    """The checks on the motion between the nodes (module docstring)."""
+    from .hermite_simpson import power_integrals
+    m = analyse_motion(gait, robot)
+    rel = abs(m.cot - gait.cot) / max(abs(gait.cot), 1e-12)
+    out = [Check("COT of the motion (rel)", rel, cot_rtol, bool(rel <= cot_rtol),
+                 f"(motion {m.cot:.4g}, reported {gait.cot:.4g})")]
+    umax = float(np.max(robot.torque_limit)) if gait.settings.get("torque_max") is None \
+        else float(gait.settings["torque_max"])
+    lim = residual_share * umax
+    out.append(Check("between-node dynamics", m.residual, lim, bool(m.residual <= lim),
+                     f"N m ({m.residual / umax:.1%} of the torque bound; joints {m.residual_joints:.3g}; {m.where})"))
+    scale = m.energy_scale
+    bal = abs(m.balance_total) / scale
+    out.append(Check("energy balance (rel)", bal, energy_rtol, bool(bal <= energy_rtol),
+                     f"({m.balance_total:+.3g} J of {scale:.3g} J)"))
+    # the bounds, on the reported figures (the cost's quadrature) and on the motion
+    reported = power_integrals(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes,
+                               a_act=gait.a[:, robot.actuated], sub=int(gait.settings.get("power_subintervals", 2)))
+    rise = m.weight * m.dz
+    short = 0.0
+    for pos, neg in ((reported["positive"], reported["negative"]), (m.positive_work, m.negative_work)):
+        short = max(short, rise - pos, -rise - (neg + m.impact_loss))
+    short = max(short, 0.0) / scale
+    what = ("level ground" if abs(m.dz) <= 0.01 * abs(m.d) else
+            "positive work >= m g dz" if m.dz > 0 else "negative work + impact losses >= m g |dz|")
+    out.append(Check("energy bound (rel)", short, energy_rtol, bool(short <= energy_rtol),
+                     f"({what}; reported positive work {reported['positive']:.3g} J, motion's "
+                     f"{m.positive_work:.3g} J, m g dz {rise:+.3g} J)"))
+    tl = residual_share * umax
+    out.append(Check("torque limit between nodes", m.torque_excess, tl, bool(m.torque_excess <= tl),
+                     f"N m past the {umax:g} N m limit"))
+    cl = FORCE_SHARE * m.weight
+    out.append(Check("friction cone between nodes", m.cone_excess, cl, bool(m.cone_excess <= cl),
+                     "N (outside the cone, or pulling)"))
+    out.append(Check("forward simulation", m.sim_q_gap, sim_gap_tol, bool(m.sim_q_gap <= sim_gap_tol),
+                     f"m, rad (COT {m.sim_cot:.4g}; {m.sim_where})"))
+    return out
 
 
 def _riser_check(gait, robot, terrain, starts, tol, samples=32, sole=9):

@@ -29,15 +29,19 @@ def run_one(seed, nodes, guess, settings, ipopt, stages=None, scaling=True, terr
     g = solve_gait(parse_terrain(terrain), seed=seed, nodes=nodes, guess=guess, ipopt_options=ipopt, stages=stages,
                    scaling=scaling, **settings)
     rep = verify(g) if g.success else None
+    mo = g.motion() if g.success else None
     return dict(seed=seed, success=g.success, status=g.status, iterations=g.iterations, solve_time=g.solve_time,
-                cot=g.cot, dt=list(map(float, g.dt)), durations=list(map(float, g.durations)),
+                cot=g.cot, cot_motion=mo.cot if mo else None, residual=mo.residual if mo else None,
+                energy_balance=mo.balance_total / mo.energy_scale if mo else None,
+                sim_q_gap=mo.sim_q_gap if mo else None, dt=list(map(float, g.dt)), durations=list(map(float, g.durations)),
                 step_time=g.step_time, speed=g.speed, step_length=g.step_length,
                 callback_time=g.stats.get("callback_time"), regularized=g.stats.get("regularized_iterations"),
                 restoration=g.stats.get("restoration_iterations"), max_violation=g.max_violation,
                 final_inf_pr=g.stats.get("final_inf_pr"), final_inf_du=g.stats.get("final_inf_du"),
                 family=bool(g.success and min(g.durations[:3]) >= 0.05 - 1e-6),
                 verify_ok=None if rep is None else rep.ok,
-                verify={c.name: c.value for c in rep.checks} if rep else None)
+                verify={c.name: c.value for c in rep.checks} if rep else None,
+                verify_failed=[c.name for c in rep.checks if not c.passed] if rep else None)
 
 
 def main(argv=None):
@@ -74,8 +78,10 @@ def main(argv=None):
             rows.append(r)
             with out.open("a") as fh:
                 fh.write(json.dumps(r) + "\n")
+            mo = (f"motion {r['cot_motion']:.4f} ({r['cot_motion'] / r['cot']:.3f}x) residual {r['residual']:.2f} "
+                  f"balance {r['energy_balance']:+.1e} sim gap {r['sim_q_gap']:.1e}" if r["success"] else "")
             print(f"seed {r['seed']:3d} {r['status']:<34} it {r['iterations']:5d} {r['solve_time']:7.1f} s "
-                  f"COT {r['cot']:.4f} dur {[round(d, 3) for d in r['durations']]} family {r['family']} "
+                  f"COT {r['cot']:.4f} {mo} dur {[round(d, 3) for d in r['durations']]} "
                   f"verify {r['verify_ok']}", flush=True)
     wall = time.time() - t0
     ok = [r for r in rows if r["success"]]
@@ -92,9 +98,16 @@ def main(argv=None):
               f"{1e3 * np.median(ts / np.maximum(its, 1)):.1f} ms/iteration; callbacks {100 * np.median(cb):.0f}% of the time")
         best = min(ok, key=lambda r: r["cot"])
         print(f"COT min {cots.min():.4f} / median {np.median(cots):.4f} / max {cots.max():.4f}  (paper best 0.096)")
+        ratio = np.array([r["cot_motion"] / r["cot"] for r in ok])
+        res = np.array([r["residual"] for r in ok])
+        bal = np.array([abs(r["energy_balance"]) for r in ok])
+        print(f"of the motion: COT ratio motion/reported median {np.median(ratio):.3f}, max {ratio.max():.3f}; "
+              f"between-node residual median {np.median(res):.2f}, max {res.max():.2f} N m; "
+              f"|energy balance| max {bal.max():.1e}")
         print(f"best gait: seed {best['seed']}, dt {[round(d, 5) for d in best['dt']]}, step time {best['step_time']:.3f} s, "
               f"speed {best['speed']:.3f} m/s")
-        print(f"verified: {sum(1 for r in ok if r['verify_ok'])}/{len(ok)}")
+        print(f"verified: {sum(1 for r in ok if r['verify_ok'])}/{len(ok)}"
+              + "".join(f"; seed {r['seed']} fails {', '.join(r['verify_failed'])}" for r in ok if not r["verify_ok"]))
     ts_all = np.array([r["solve_time"] for r in rows])
     print(f"solve time of all runs: median {np.median(ts_all):.1f} s, mean {ts_all.mean():.1f} s, "
           f"90% {np.percentile(ts_all, 90):.1f} s, max {ts_all.max():.1f} s")

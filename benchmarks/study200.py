@@ -8,54 +8,21 @@ guess seed run_seed(0, i), the defaults, the paper's nodes) stored without
 trajectories (a few kB a run) in ``results/study200/store/<terrain>/``; that
 store is the study's truth and is kept under version control, so the study
 can be interrupted any number of times, on any machine with a clone, and
-resumes where it stopped. The sweep grows in chunks of ``--chunk`` runs;
-after each chunk the records are written to ``results/study200/<terrain>.jsonl``
-(one JSON object per run: seed, status, success, cot, durations, dt,
+resumes where it stopped (a store's identity is the resolved NLP settings,
+not the package version: a release that leaves the NLP as it was resumes it).
+The terrains grow together, in rounds of ``--chunk`` runs each, so that an
+unfinished study is a balanced piece of every terrain; after each chunk the
+records are written to ``results/study200/<terrain>.jsonl`` (one JSON object
+per run: seed, status, success, cot, cot_motion, residual, durations, dt,
 iterations, solve_time, verified, verify_failed, ...) and, with
-``--git-commit``, committed. ``--best K``: once a terrain has all its runs,
-its K best verified runs are solved again from their seeds (a run is
-deterministic; the COT is checked against the record) and saved with their
-trajectories to ``results/study200/best/<terrain>_<k>.npz``. Each chunk's wall
+``--git-commit``, committed. ``--best K``: after each round, each terrain's K
+best verified runs so far are solved again from their seeds (a run is
+deterministic; the COT is checked against the record; a kept file of the same
+run is not solved again) and saved with their trajectories to
+``results/study200/best/<terrain>_<k>.npz``. Each chunk's wall
 time is appended to ``results/study200/chunks.jsonl``. The analysis (Fig. 6,
 Table II, the paper's statements, how many guesses a user needs, local
 optima) is ``benchmarks/study200_report.py``.
-
-Version pin: a store records the package version it was made with, and a
-sweep refuses to resume it under another (``StoreMismatch``); to resume a
-store after a version change, run this script from that version's tree,
-writing into the checkout::
-
-    mkdir -p /tmp/tree && git archive <commit> | tar xf - -C /tmp/tree && \
-    PYTHONPATH=/tmp/tree python /tmp/tree/benchmarks/study200.py --git-commit \
-        --out /path/to/checkout/benchmarks/results/<study dir>
-
-The studies in ``results/``:
-
-* ``study200/``: version 0.8.0 (slip rows and between-node refinement by
-  default; commits c70e1e9 to 89cb578), the study of record, 200 runs on all
-  seven terrains. It was run as ``study200_v080/`` with the below-bar
-  terrains first (``--terrains stairs:-0.1,0.5 ramp:0.2 stairs:0.08,0.5 flat
-  ramp:-0.1 ramp:-0.2 ramp:0.1``).
-* ``study200_v072/``: the first complete study (flat and ramps version 0.5.0,
-  commit 3de8562; stairs version 0.7.2, 9 between-node samples on the
-  stairs in every stage). Superseded stairs attempts: 0.5.0's in
-  ``study200_v050_stairs/``, 0.7.0's in ``study200_v070_stairs/``.
-* ``study200_v090/``: version 0.9.0 (the hip-speed margin
-  ``hip_speed_min=0.3`` and the controller gains kp 200 / kd 30 by default),
-  run with ``--simulate 20`` so that every converged run also records whether
-  it walks 20 steps in MuJoCo and why it stopped; in pieces (``--n 40`` /
-  ``--n 20`` first, ``--best 0`` until a terrain has its 200). ``study200_v090_walk/``:
-  the same under ``--preset walk`` (the toe-roll cap on top).
-* ``study200_v0100/``: version 0.10.0 (the toe-roll cap ``toe_roll_max=0.3`` by
-  default on top of the margin; the NLP of 0.9.0's walk preset), ``--simulate 20``,
-  in pieces like 0.9.0's.
-* ``study200_v0110/``: version 0.11.0 on the AMD EPYC (AVX2) machine, Ramp(0.2)
-  runs 0-19 and Ramp(-0.2) (benchmarks/README.md, "Version 0.11.0").
-* ``study200_v0120/``: version 0.12.0 on the same machine, a piece of every
-  Table II terrain (runs 0-9; Ramp(0.2) runs 0-99), ``--simulate 20 --best 1``:
-  the table of "Version 0.13.0" in benchmarks/README.md. ``study200_v0120_hip05/``
-  (Ramp(0.2), ``--set hip_speed_min=0.5``) and ``study200_v0120_r01_hip05/``
-  (Ramp(0.1), the same) measured the ascent margin before it became a default.
 """
 from __future__ import annotations
 
@@ -162,12 +129,12 @@ def main(argv=None):
         overrides = parse_kv(a.set)
     except ValueError as e:
         p.error(str(e))
-    for name in a.terrains:
-        terrain = parse_terrain(name)
-        store = OUT / "store" / slug(name)
-        n = 0
-        while n < a.n:
-            n = min(a.n, n + a.chunk)
+    n = 0
+    while n < a.n:
+        n = min(a.n, n + a.chunk)
+        for name in a.terrains:
+            terrain = parse_terrain(name)
+            store = OUT / "store" / slug(name)
             t0 = time.time()
             r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False,
                       nodes=nodes, simulate=a.simulate, preset=a.preset, **overrides)
@@ -183,10 +150,10 @@ def main(argv=None):
                   f"{min((x['cot'] for x in r.verified), default=float('nan')):.4f}", flush=True)
             if a.git_commit and r.solved_now:
                 git_commit(f"study200: {name} {n}/{a.n} runs ({len(ok)} converged, {len(r.verified)} verified)")
-        if a.best:
-            save_best(name, terrain, r, a.best)
-            if a.git_commit:
-                git_commit(f"study200: {name} best {a.best} verified gaits with trajectories")
+            if a.best:
+                save_best(name, terrain, r, a.best)
+                if a.git_commit:
+                    git_commit(f"study200: {name} best {a.best} verified gaits with trajectories")
 
 
 if __name__ == "__main__":

@@ -5,18 +5,26 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-SMALL = (9, 9, 9, 3)     # a converged, verified gait: seed 3 converges and verifies here (measured, 0.10.0 defaults;
-#                          seeds 0, 1, 3, 4, 5, 7 converge and verify, seeds 2 and 6 reach the cap; under 0.9.0 seeds
-#                          0-5 and 7 converged; from seed 3 the (13, 13, 13, 5) problem converged in 109 under 0.9.0)
+#: node counts of the shared gait: the paper's. Coarser meshes do not pass verify's forward
+#: simulation (an interval simulated from its first knot ends 0.025-0.08 rad from its last
+#: at 15 nodes per domain and fewer).
+FIXTURE_NODES = (21, 21, 21, 5)
+#: guess seeds tried in turn for the shared gait (the first that converges and verifies):
+#: fast converging seeds of flat seeds 0-19 on the machine of benchmarks/README.md
+FIXTURE_SEEDS = (5, 3, 17)
 
 
 @pytest.fixture(scope="session")
 def gait():
-    """A converged flat gait at small node counts, shared by the test modules."""
-    from amber_opt import Flat, solve_gait
-    g = solve_gait(Flat(), seed=3, nodes=SMALL, ipopt_options=dict(max_wall_time=120.0))
-    assert g.success, g.summary()
-    return g
+    """A converged, verified flat gait at the paper's nodes, shared by the test modules."""
+    from amber_opt import Flat, solve_gait, verify
+    tried = []
+    for seed in FIXTURE_SEEDS:
+        g = solve_gait(Flat(), seed=seed, nodes=FIXTURE_NODES)
+        if g.success and verify(g).ok:
+            return g
+        tried.append(f"seed {seed}: {g.status}")
+    pytest.fail("no fixture gait: " + "; ".join(tried))
 
 
 @pytest.fixture(scope="session")

@@ -77,7 +77,7 @@ def test_sweep_and_histogram(tmp_path):
 def test_table2_small(tmp_path):
     store = tmp_path / "t2"
     r = run("table2", "--seeds", "1", "--terrains", "flat", "ramp:0.1", "--nodes", "5,5,5,3", "--store", str(store),
-            "--quiet", "--set", "d_min=0.5", "--plot", str(tmp_path / "fig6.png"))
+            "--quiet", "--set", "d_min=0.5", "--ipopt", "max_iter=200", "--plot", str(tmp_path / "fig6.png"))
     assert r.returncode == 0, r.stderr
     assert "flat" in r.stdout and "ramp:0.1" in r.stdout and "paper" in r.stdout
     assert (tmp_path / "fig6.png").exists()
@@ -98,7 +98,7 @@ def test_solve_walk_preset_records_its_cap(tmp_path):
 def test_table2_preset_and_simulate(tmp_path):
     """table2 --preset paper --simulate N: stores under the preset, rows among walking gaits, a walked column."""
     r = run("table2", "--seeds", "1", "--terrains", "flat", "--nodes", "5,5,5,3", "--store", str(tmp_path / "t2p"),
-            "--quiet", "--preset", "paper", "--simulate", "1")
+            "--quiet", "--preset", "paper", "--simulate", "1", "--ipopt", "max_iter=200")
     assert r.returncode == 0, r.stderr
     assert "walked 1 steps in MuJoCo" in r.stdout and "| walked" in r.stdout
     import json

@@ -79,6 +79,61 @@ def test_jacobian_fd_literal_and_ramp():
         check_jacobian(nlp, nlp.random_guess(5, "uniform"))
 
 
+@pytest.mark.parametrize("kw", [dict(power_subintervals=4), dict(power_subintervals=6, power="abs"),
+                                dict(power_subintervals=4, dynamics_between_nodes=0.0),
+                                dict(power_subintervals=4, velocity_defect_max=0.1)])
+@pytest.mark.parametrize("terrain", [Flat(), Ramp(0.2)])
+def test_jacobian_fd_between_node_rows(kw, terrain):
+    """The rows on the motion between the nodes (power, dynamics, velocity defect) against central
+    differences at seeded random points, and the cost's gradient with its between-node slacks."""
+    nlp = GaitNLP(terrain, nodes=(3, 5, 3, 3), **kw)
+    for seed in (0, 1):
+        x = nlp.random_guess(seed, "uniform")
+        check_jacobian(nlp, x)
+        gd = jac_fd(lambda z: np.array([nlp.objective(z)]), x)[0]
+        assert np.abs(nlp.gradient(x) - gd).max() < 1e-7 * max(1, np.abs(gd).max())
+
+
+def test_between_node_rows_are_the_motion(gait):
+    """The NLP's between-node dynamics and power rows, evaluated at a gait, equal what
+    amber_opt.motion computes from the trajectories alone (one code path checks the other)."""
+    import pinocchio as pin
+    from amber_opt.hermite_simpson import between_node_power, hermite, hermite_rate, quadratic_weights
+    from amber_opt.motion import intervals
+    nlp = GaitNLP(Flat(), nodes=gait.nodes, power_subintervals=4, dynamics_between_nodes=1.0)
+    from amber_opt.nlp.guess import guess_from_gait
+    L = nlp.layout
+    # the gait's node values, and its between-node power slacks filled with p+ - p- = u v
+    act = nlp.robot.actuated
+    P = between_node_power(gait.u, gait.v[:, act], gait.a[:, act], gait.dt, gait.nodes, 4)   # (I, E, nu)
+    x_new = guess_from_gait(nlp, gait)
+    ib = L.interval_idx()
+    x_new[ib[..., 0]], x_new[ib[..., 1]] = np.maximum(P, 0), np.maximum(-P, 0)
+    g = nlp.constraints_all(x_new)
+    o0, o1 = nlp.row_offsets["between_node_power"]
+    assert np.abs(g[o0:o1]).max() < 1e-9
+    o0, o1 = nlp.row_offsets["between_node_dynamics"]
+    R = g[o0:o1].reshape(-1, 2, nlp.robot.nv)                     # (interval, point, coordinate)
+    r = nlp.robot
+    m, d = r.model, r.model.createData()
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    s = np.array([0.25, 0.75])
+    wq = quadratic_weights(s)
+    for i, (_, k0, km, k1) in enumerate(intervals(gait.nodes)):
+        h = gait.t[k1] - gait.t[k0]
+        Q = hermite(gait.q[k0], gait.v[k0], gait.q[k1], gait.v[k1], h, s)
+        V = hermite(gait.v[k0], gait.a[k0], gait.v[k1], gait.a[k1], h, s)
+        A = hermite_rate(gait.v[k0], gait.a[k0], gait.v[k1], gait.a[k1], h, s)
+        for j in range(2):
+            U = wq[0][j] * gait.u[k0] + wq[1][j] * gait.u[km] + wq[2][j] * gait.u[k1]
+            F = wq[0][j] * gait.contact_forces[k0] + wq[1][j] * gait.contact_forces[km] + wq[2][j] * gait.contact_forces[k1]
+            tau = pin.rnea(m, d, Q[j], V[j], A[j]).copy() - r.B @ U
+            pin.computeJointJacobians(m, d, Q[j]); pin.updateFramePlacements(m, d)
+            for c, fid in enumerate(r.contact_frame_ids):
+                tau -= pin.getFrameJacobian(m, d, fid, LWA)[[0, 2]].T @ F[c]
+            assert np.abs(tau - R[i, j]).max() < 1e-8 * max(1.0, np.abs(tau).max())
+
+
 def test_pattern_fixed_and_unique(small):
     r, c = small.jacobianstructure()
     assert len(set(zip(r.tolist(), c.tolist()))) == len(r), "duplicate (row, col) pairs"
@@ -304,16 +359,16 @@ def test_stance_rows_between_nodes_off_leaves_only_those_rows_unbounded():
 
 
 def test_walking_margins_are_bounds_only():
-    """torque_headroom shrinks the torque (and power-slack) bounds by its share; touchdown_speed
-    bounds gamma_n of a striking point at its guard node from below; neither adds a row or moves
-    any other bound."""
+    """torque_headroom shrinks the torque bounds (at and between the nodes) and the power-slack
+    bounds by its share; touchdown_speed bounds gamma_n of a striking point at its guard node from
+    below; neither adds a row or moves any other bound."""
     base = GaitNLP(Flat(), nodes=SMALL)
     m = GaitNLP(Flat(), nodes=SMALL, torque_headroom=0.2, touchdown_speed=0.3)
     L = base.layout
     u = L.idx(L.sl_u)
     assert np.allclose(m.ub[u], 0.8 * base.ub[u]) and np.allclose(m.lb[u], 0.8 * base.lb[u])
     assert np.allclose(m.umax, 0.8 * base.umax) and np.allclose(base.umax, 71.5)
-    s = L.idx(L.sl_s)
+    s = np.r_[L.idx(L.sl_s).ravel(), L.interval_idx().ravel()]
     assert np.allclose(m.ub[s], 0.8 * base.ub[s])
     gam = L.idx(L.sl_gam).reshape(L.N, L.nc, 2)
     guard = base.modes == GUARD
@@ -322,7 +377,11 @@ def test_walking_margins_are_bounds_only():
     assert np.all(base.lb[gam[guard][:, 1]] == -base.settings.gamma_max)
     other = np.ones(L.n, bool); other[u] = other[s] = False; other[gam[guard][:, 1]] = False
     assert np.array_equal(m.lb[other], base.lb[other]) and np.array_equal(m.ub[other], base.ub[other])
-    assert m.m == base.m and np.array_equal(m.cl, base.cl) and np.array_equal(m.cu, base.cu)
+    t0, t1 = base.row_offsets["between_node_torque"]
+    tq = np.zeros(base.m_all, bool); tq[t0:t1] = True
+    (cl, cu), (bl, bu) = m.bounds_all(), base.bounds_all()
+    assert np.allclose(cl[tq], 0.8 * bl[tq]) and np.allclose(cu[tq], 0.8 * bu[tq])
+    assert m.m == base.m and np.array_equal(cl[~tq], bl[~tq]) and np.array_equal(cu[~tq], bu[~tq])
     for bad in (dict(torque_headroom=1.0), dict(torque_headroom=-0.1), dict(touchdown_speed=0.0)):
         with pytest.raises(ValueError, match=next(iter(bad))):
             GaitNLP(Flat(), nodes=SMALL, **bad)

@@ -6,8 +6,10 @@ from amber_opt import Flat, GaitNLP, GaitResult, solve_gait, verify
 from amber_opt.terrain import Flat as _Flat
 
 TINY = (5, 5, 5, 3)      # failure paths and bad input
-SMALL = (9, 9, 9, 3)     # node counts of the shared gait fixture (conftest.py: seed 3)
-FAST = dict(max_wall_time=120.0)
+from conftest import FIXTURE_NODES as SMALL   # node counts of the shared gait fixture
+# a solve started at the converged fixture gait: a small barrier and bound push keep IPOPT near it
+# (21-32 iterations against 141 with the defaults, measured)
+FAST = dict(max_wall_time=120.0, mu_init=1e-4, bound_push=1e-6, bound_frac=1e-6)
 
 
 def test_contract_fields(gait):
@@ -20,7 +22,7 @@ def test_contract_fields(gait):
     assert gait.dt.shape == (4,) and gait.nodes == SMALL and gait.total_mass == pytest.approx(33.4)
     assert gait.step_time == pytest.approx(gait.t[-1] - gait.t[0])
     assert gait.speed == pytest.approx(gait.step_length / gait.step_time)
-    assert gait.cot > 0 and gait.seed == 3 and isinstance(gait.terrain, _Flat)
+    assert gait.cot > 0 and gait.seed is not None and isinstance(gait.terrain, _Flat)
     # a domain's first node shares the previous domain's last time; even spacing inside
     starts = np.r_[0, np.cumsum(SMALL)]
     for n in range(1, 4):
@@ -177,12 +179,14 @@ def test_verify_catches_each_defect(gait, check):
 
 @pytest.mark.slow
 def test_guess_from_a_gait_at_other_nodes(gait):
-    """A (9, 9, 9, 3) gait as the guess of a (13, 13, 13, 5) problem: durations kept,
-    q at the domain ends unchanged, q and v at the new nodes on the old Hermite cubics;
-    and the refined problem converges from it."""
+    """The (21, 21, 21, 5) fixture gait as the guess of a (31, 31, 31, 7) problem: durations kept,
+    q at the domain ends unchanged, q and v at the new nodes on the old Hermite cubics, the
+    between-node power slacks the power of the resampled motion; and the refined problem
+    converges from it."""
     from amber_opt.nlp.guess import guess_from_gait
     from amber_opt.hermite_simpson import hermite
-    nlp = GaitNLP(Flat(), nodes=(13, 13, 13, 5))
+    finer = (31, 31, 31, 7)
+    nlp = GaitNLP(Flat(), nodes=finer)
     x = guess_from_gait(nlp, gait)
     U = nlp.unpack(x)
     starts = np.r_[0, np.cumsum(gait.nodes)]
@@ -191,13 +195,16 @@ def test_guess_from_a_gait_at_other_nodes(gait):
             assert D["dt"] * (len(D["q"]) - 1) / 2 == pytest.approx(gait.durations[n], rel=1e-12)
         old = np.arange(starts[n], starts[n + 1])
         assert np.allclose(D["q"][0], gait.q[old[0]]) and np.allclose(D["q"][-1], gait.q[old[-1]])
-        # new node 1 (1/12 of the domain) lies 2/3 of the way through the old node pair (0, 1) (1/8 each)
+        # new node 1 (1/30 of the domain; 1/6 in D4) lies 2/3 of the way through the old node pair
+        # (0, 1) (1/20 each; 1/4 in D4)
         h = gait.t[old[1]] - gait.t[old[0]]
         q_in = hermite(gait.q[old[0]], gait.v[old[0]], gait.q[old[1]], gait.v[old[1]], h, np.array([2 / 3]))[0]
-        if len(D["q"]) == 13:
-            qi = nlp.layout.idx(nlp.layout.sl_q)[0]
-            assert np.allclose(np.clip(q_in, nlp.lb[qi], nlp.ub[qi]), D["q"][1])
-    g = solve_gait(Flat(), nodes=(13, 13, 13, 5), initial_guess=gait)
+        qi = nlp.layout.idx(nlp.layout.sl_q)[0]
+        assert np.allclose(np.clip(q_in, nlp.lb[qi], nlp.ub[qi]), D["q"][1])
+    g0 = nlp.constraints_all(x)
+    o0, o1 = nlp.row_offsets["between_node_power"]
+    assert np.abs(g0[o0:o1]).max() < 1e-9
+    g = solve_gait(Flat(), nodes=finer, initial_guess=gait, ipopt_options=FAST)
     assert g.success and g.iterations < 300, g.summary()
     with pytest.raises(ValueError, match="initial_guess"):
         guess_from_gait(nlp, _shorter(gait))
@@ -277,12 +284,26 @@ def test_between_node_check_needs():
     assert both.needs(1e-5) == {"midpoint_clearance": True, "midpoint_samples": 11, "band_between_nodes": True}
 
 
+#: the refinement loop's machinery on a small problem: the paper's NLP at the nodes only (the cost's
+#: quadrature on the nodes, Eq. 4 at the nodes), coarse nodes; seed 3 converges there (measured)
+LOOP = dict(nodes=(9, 9, 9, 3), power_subintervals=2, dynamics_between_nodes=None)
+
+
+@pytest.fixture(scope="module")
+def small_gait():
+    g = solve_gait(Flat(), seed=3, ipopt_options=dict(max_wall_time=120.0), refine=0, **LOOP)
+    assert g.success, g.summary()
+    return g
+
+
 @pytest.mark.slow
-def test_refine_rounds(gait, monkeypatch):
+def test_refine_rounds(small_gait, monkeypatch):
     """solve_gait's refinement loop: a failing check refines the NLP and solves
     again from the gait; rounds are logged, iterations summed, the seed kept;
     the number of rounds is bounded; no check without ``refine``."""
     import amber_opt.nlp.refine as R
+    gait, SMALL, FAST = small_gait, LOOP["nodes"], dict(max_wall_time=120.0)
+    kw = {k: v for k, v in LOOP.items() if k != "nodes"}
     calls = []
     real = R.between_node_check
 
@@ -293,7 +314,7 @@ def test_refine_rounds(gait, monkeypatch):
         chk.drift = 0.0   # the loop under test, not the gait (seed 3 refined here fails the drift check: 3 rounds)
         return chk
     monkeypatch.setattr(R, "between_node_check", fake)
-    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST, refine=2)
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST, refine=2, **kw)
     log = g.stats["refine"]
     assert calls == [5, 11] and len(log) == 2
     assert log[0]["refined"] == {"midpoint_clearance": True, "midpoint_samples": 11} and log[1]["refined"] == {}
@@ -304,14 +325,14 @@ def test_refine_rounds(gait, monkeypatch):
     monkeypatch.setattr(R, "between_node_check",
                         lambda nlp, x, dense=31: R.BetweenNodeCheck(1e-3, 0.0, nlp.settings.samples_between_nodes(
                             nlp.terrain), dense))
-    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST, refine=1)
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST, refine=1, **kw)
     log = g.stats["refine"]
     assert len(log) == 2 and g.settings["midpoint_samples"] == 11 and g.success
     assert log[1]["refined"]["midpoint_samples"] == 23    # wanted, not done: one round only
     # a solve that fails is not checked
-    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=dict(FAST, max_iter=5), refine=1)
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=dict(FAST, max_iter=5), refine=1, **kw)
     assert g.stats["refine"] == [] and not g.success
-    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=dict(FAST, max_iter=5), refine=0)
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=dict(FAST, max_iter=5), refine=0, **kw)
     assert "refine" not in g.stats
     with pytest.raises(ValueError, match="refine"):
         solve_gait(Flat(), nodes=SMALL, refine=-1)

@@ -15,12 +15,12 @@ from amber_opt.nlp.layout import Layout
 # points active at both nodes, 560 rows fewer; 0.8.0: ContactSlip, one row per node and contact point,
 # 112 of them bounded)
 TABLE_I = {
-    "index1": dict(variables=4435, free_variables=3969, constraints=4227, equality=3005, inequality=1222,
-                   unbounded_rows=1202, nonzeros_free=52837),
-    "endpoint": dict(variables=4435, free_variables=3825, constraints=3949, equality=2847, inequality=1102,
-                     unbounded_rows=936, nonzeros_free=49313),
-    "literal": dict(variables=4435, free_variables=3739, constraints=4013, equality=2911, inequality=1102,
-                    unbounded_rows=872, nonzeros_free=49619),
+    "index1": dict(variables=5203, free_variables=4737, constraints=7011, equality=3389, inequality=3622,
+                   unbounded_rows=2066, nonzeros_free=94325),
+    "endpoint": dict(variables=5203, free_variables=4593, constraints=6733, equality=3231, inequality=3502,
+                     unbounded_rows=1800, nonzeros_free=90801),
+    "literal": dict(variables=5203, free_variables=4507, constraints=6797, equality=3295, inequality=3502,
+                    unbounded_rows=1736, nonzeros_free=91107),
 }
 
 
@@ -46,6 +46,13 @@ def test_layout_order_node_by_node():
     # every index used once
     used = np.concatenate([L.idx(slice(0, ns)).ravel(), L.dt_idx, [i for d in L.imp_idx for p in d.values() for i in p],
                            [L.d_idx]])
+    assert np.array_equal(np.sort(used), np.arange(L.n))
+    # with between-node power points: each interval's slacks right after its midpoint node
+    L = Layout(nq=9, nv=9, nu=6, nc=4, nodes=(3, 5), impulse_points=((1, 2), ()), power_slacks=2, between_points=2)
+    assert L.interval_size == 2 * 6 * 2 and L.int_nodes.tolist() == [[0, 1, 2], [3, 4, 5], [5, 6, 7]]
+    assert L.int_off[0] == L.node_off[1] + L.node_size and L.node_off[2] == L.int_off[0] + L.interval_size
+    used = np.concatenate([L.idx(slice(0, ns)).ravel(), L.interval_idx().ravel(), L.dt_idx,
+                           [i for d in L.imp_idx for p in d.values() for i in p], [L.d_idx]])
     assert np.array_equal(np.sort(used), np.arange(L.n))
 
 

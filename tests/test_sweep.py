@@ -16,11 +16,12 @@ pytestmark = pytest.mark.slow
 TINY = (5, 5, 5, 3)
 # with 200 iterations runs 0 and 3 converge (151 and 154 iterations, measured), runs 1, 2, 4
 # stop at the limit (they need 227-325); either way a deterministic record, 2-3 s a run.
-# These are tests of the sweep's machinery (store, resume, executors), so they keep the NLP
-# without the hip-speed margin (hip_speed_min=None, the default up to 0.8.0): with the margin
-# (0.9.0's default) no run of 0-5 converges at these nodes within 200 iterations (measured); and
-# without the toe-roll cap (toe_roll_max=None, the default up to 0.9.0).
-FAST = dict(nodes=TINY, ipopt_options={"max_iter": 200}, progress=False, hip_speed_min=None, toe_roll_max=None)
+# These are tests of the sweep's machinery (store, resume, executors), so they solve the paper's NLP
+# at the nodes only (the cost's quadrature on the nodes, Eq. 4 at the nodes), without the hip-speed
+# margin and the toe-roll cap: at these nodes the default NLP converges in none of runs 0-5 within
+# 200 iterations (measured).
+FAST = dict(nodes=TINY, ipopt_options={"max_iter": 200}, progress=False, hip_speed_min=None, toe_roll_max=None,
+            power_subintervals=2, dynamics_between_nodes=None)
 
 
 def _key(rec):
@@ -91,8 +92,21 @@ def test_store_with_other_parameters_is_refused(tmp_path):
         sweep(Ramp(0.1), n=1, seed=0, store=store, workers=1, **FAST)
     with pytest.raises(StoreMismatch, match="seed"):
         sweep(Flat(), n=1, seed=1, store=store, workers=1, **FAST)
-    with pytest.raises(StoreMismatch, match="settings"):
+    with pytest.raises(StoreMismatch, match=r"nlp\.mu: stored 0\.6, asked 0\.8"):
         sweep(Flat(), n=1, seed=0, store=store, workers=1, mu=0.8, **FAST)
+    # a setting given explicitly at its default is the same NLP: the store resumes
+    assert sweep(Flat(), n=1, seed=0, store=store, workers=1, mu=0.6, **FAST).solved_now == 0
+    # a store's identity is its NLP, not the package version that made it
+    import json
+    man = store / "sweep.json"
+    meta = json.loads(man.read_text())
+    meta["made_by"] = "0.0.1"
+    man.write_text(json.dumps(meta))
+    assert sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST).solved_now == 0
+    meta["store_format"] = 0
+    man.write_text(json.dumps(meta))
+    with pytest.raises(StoreMismatch, match="store format 0"):
+        sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST)
 
 
 @pytest.mark.parametrize("kw,field", [(dict(n=0), "n"), (dict(seed=-1), "seed"), (dict(mu=-1), "mu"),

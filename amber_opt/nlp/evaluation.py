@@ -45,6 +45,9 @@ class EvalData:
     ``pos (N, nc, 2)``, ``J (N, nc, 2, nv)``, ``vel (N, nc, 2)``, ``acc (N, nc, 2)``
     (classical, zero unless the acceleration rows are used), ``mid_q (P, nq)``,
     ``mid_pos (P, nc, 2)``, ``mid_J (P, nc, 2, nv)``, ``impact {transition: ImpactData}``,
+    ``bn_res (S, nv)`` the dynamics residual at the S between-node samples of
+    :class:`~amber_opt.nlp.blocks.dynamics.BetweenNodeDynamics` (with ``bn_dq, bn_dv, bn_da
+    (S, nv, nv)`` and ``bn_dlam (S, nv, nc, 3)`` with respect to its q, v, dv/dt and forces),
     ``comx_first, comx_last`` and gradients ``gcom_first, gcom_last (nv,)``.
 
     Derivatives (``deriv`` True): ``dq, dv, da (N, nv, nv)`` of ``res``, ``du (nv, nu)``,
@@ -86,6 +89,11 @@ class EvalData:
     mid_q: np.ndarray | None = None
     mid_pos: np.ndarray | None = None
     mid_J: np.ndarray | None = None
+    bn_res: np.ndarray | None = None
+    bn_dq: np.ndarray | None = None
+    bn_dv: np.ndarray | None = None
+    bn_da: np.ndarray | None = None
+    bn_dlam: np.ndarray | None = None
     impact: dict = field(default_factory=dict)
     comx_first: float = 0.0
     comx_last: float = 0.0
@@ -141,8 +149,10 @@ class Evaluator:
         Compute the contact accelerations (the index1 rows).
     """
 
-    def __init__(self, layout, robot, t, nvec, midpoints=None, impacts=None, with_acceleration=True):
+    def __init__(self, layout, robot, t, nvec, midpoints=None, impacts=None, with_acceleration=True,
+                 between=None):
         self.L, self.robot = layout, robot
+        self.between = between
         self.t, self.nvec = np.asarray(t, float), np.asarray(nvec, float)
         self.mid = midpoints
         self.impacts = dict(impacts or {})
@@ -168,6 +178,30 @@ class Evaluator:
         self._BT = robot.B.T.copy()                                     # (nu, nv)
         # dres/dlam factors: d f_world / d (lam_n, lam_x-, lam_x+) = (n, -t, t)
         self._dF = np.stack([self.nvec, -self.t, self.t], axis=1)      # (2, 3)
+
+    def _between(self, E, deriv):
+        """Eq. 4 at the between-node samples (Pinocchio once per sample, contact algebra batched)."""
+        m, d, b = self.model, self.data, self.batch
+        Q, V, A, U, lam = self.between.states(E)
+        S, nv = len(Q), self.robot.nv
+        F = lam[..., 0:1] * self.nvec + (lam[..., 2:3] - lam[..., 1:2]) * self.t
+        tau, Jw = np.empty((S, nv)), np.empty((S, 6, nv))
+        if deriv:
+            dq, dv, da = np.empty((S, nv, nv)), np.empty((S, nv, nv)), np.empty((S, nv, nv))
+            for i in range(S):
+                pin.computeRNEADerivatives(m, d, Q[i], V[i], A[i])
+                tau[i] = d.tau; dq[i] = d.dtau_dq; dv[i] = d.dtau_dv; da[i] = d.M; Jw[i] = d.J
+            da[:, self._lower] = da.transpose(0, 2, 1)[:, self._lower]
+        else:
+            for i in range(S):
+                tau[i] = pin.rnea(m, d, Q[i], V[i], A[i])
+                Jw[i] = pin.computeJointJacobians(m, d, Q[i])
+        _, J, Pc = b.points(Q, Jw)
+        E.bn_res = tau - np.einsum("gcin,gci->gn", J, F) - U @ self._BT
+        if deriv:
+            E.bn_dq = dq - b.jtf_dq(b.hessians(Pc), F)
+            E.bn_dv, E.bn_da = dv, da
+            E.bn_dlam = -np.einsum("gcin,ij->gncj", J, self._dF)
 
     def __call__(self, x: np.ndarray, deriv: bool) -> EvalData:
         L, E, b = self.L, self.E, self.batch
@@ -209,6 +243,8 @@ class Evaluator:
             for i in range(len(Qm)):
                 E.mid_Jw[i] = pin.computeJointJacobians(m, d, Qm[i])
             E.mid_pos, E.mid_J, _ = b.points(Qm, E.mid_Jw)
+        if self.between is not None:
+            self._between(E, deriv)
         # impacts (Eq. 7/8) and the COM travel of Eq. 8
         T = self.terms
         E.impact = {}

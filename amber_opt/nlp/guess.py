@@ -9,7 +9,7 @@
   travel; joints follow a smooth-step blend with a random swing-knee bump, so
   v and a are the exact derivatives of q; the hip moves at constant speed;
   normal forces share the weight among the active points; torques are the
-  actuated rows of the inverse dynamics; power slacks |u v|.
+  actuated rows of the inverse dynamics; power slacks |u v| (between the nodes too).
 """
 from __future__ import annotations
 
@@ -102,6 +102,9 @@ def structured_guess(nlp, rng: np.random.Generator) -> np.ndarray:
         X[g, L.sl_gam] = (T_.vel @ R.T).ravel()
     x[L.node_off[:, None] + np.arange(L.node_size)[None, :]] = X
     x[L.d_idx] = r.com(Q[-1])[0] - r.com(Q[0])[0]
+    x = np.clip(x, lb, ub)
+    if L.between_points:
+        fill_between_power(nlp, x)
     return np.clip(x, lb, ub)
 
 
@@ -137,10 +140,12 @@ def guess_from_gait(nlp, gait) -> np.ndarray:
     q and v come from the cubic Hermite of q with v between the gait's nodes
     (what its collocation implies), the other node fields (a, u, forces,
     gamma, power slacks) by linear interpolation in time; impulses and the
-    COM travel are copied. The result is clipped into ``nlp``'s bounds.
-    Same node counts: the gait's own x (clipped).
+    COM travel are copied; the between-node power slacks of ``nlp``'s cost
+    (``power_subintervals``) are the power of the resampled motion there. The
+    result is clipped into ``nlp``'s bounds. Same node counts and layout: the
+    gait's own x (clipped).
     """
-    from ..hermite_simpson import hermite, hermite_rate
+    from ..hermite_simpson import between_points, hermite, hermite_rate
     from .layout import Layout
     L = nlp.layout
     x_old = np.asarray(gait.x, float)
@@ -148,7 +153,9 @@ def guess_from_gait(nlp, gait) -> np.ndarray:
         return np.clip(x_old, nlp.lb, nlp.ub)
     if len(gait.nodes) != len(nlp.nodes):
         raise ValueError(f"initial_guess: the gait has {len(gait.nodes)} domains, the problem {len(nlp.nodes)}")
-    Lo = Layout(L.nq, L.nv, L.nu, L.nc, tuple(gait.nodes), L.impulse_points, power_slacks=L.power_slacks)
+    old_sub = int((gait.settings or {}).get("power_subintervals", 2))
+    Lo = Layout(L.nq, L.nv, L.nu, L.nc, tuple(gait.nodes), L.impulse_points, power_slacks=L.power_slacks,
+                between_points=len(between_points(old_sub)[0]))
     if x_old.shape != (Lo.n,):
         raise ValueError(f"initial_guess: the gait's x (length {x_old.size}) does not fit this problem's layout at "
                          f"its nodes {tuple(gait.nodes)} (length {Lo.n}): other settings (power, robot)?")
@@ -177,4 +184,22 @@ def guess_from_gait(nlp, gait) -> np.ndarray:
             x[it], x[inn] = x_old[ot], x_old[on]
     x[L.node_off[:, None] + np.arange(L.node_size)[None, :]] = X
     x[L.d_idx] = x_old[Lo.d_idx]
+    x = np.clip(x, nlp.lb, nlp.ub)
+    if L.between_points:   # of the clipped motion (a clipped dt changes it)
+        fill_between_power(nlp, x)
     return np.clip(x, nlp.lb, nlp.ub)
+
+
+def fill_between_power(nlp, x) -> np.ndarray:
+    """Set the between-node power slacks of ``x`` (in place) to the power of its motion there."""
+    from ..hermite_simpson import between_node_power
+    L, act = nlp.layout, nlp.robot.actuated
+    X = L.node_view(x)
+    P = between_node_power(X[:, L.sl_u], X[:, L.sl_v][:, act], X[:, L.sl_a][:, act], x[L.dt_idx], nlp.nodes,
+                           nlp.settings.power_subintervals)                       # (I, E, nu)
+    ib = L.interval_idx()
+    if L.power_slacks == 2:
+        x[ib[..., 0]], x[ib[..., 1]] = np.maximum(P, 0.0), np.maximum(-P, 0.0)
+    else:
+        x[ib[..., 0]] = np.abs(P)
+    return x

@@ -9,6 +9,10 @@ Order (node by node, so the Jacobian is banded)::
             | gamma (nc x 2: gamma_t, gamma_n per point, Eqs. 13-15)
             | s (power slacks, Eqs. 9-11: "split": 2 nu entries p+_1, p-_1, p+_2, ...
                  with p+ - p- = u_i v_i; "abs": nu entries s_i >= |u_i v_i|)
+            after each midpoint node (k odd), when the cost's power is taken between
+            the nodes too (``Settings.power_subintervals`` > 2): the power slacks of
+            the interval's between-node quadrature points, point-major
+            (E points x nu actuators x the same 1 or 2 slacks)
         dt_n                                       (time step of Eq. 3)
         dF of transition n (2 per impulse point: dF_t, dF_n), if it has an impact
     d                                              (COM travel over the step, Eq. 8)
@@ -32,6 +36,7 @@ class Layout:
     nodes: tuple          # nodes per domain
     impulse_points: tuple  # per transition: tuple of contact indices
     power_slacks: int = 1  # slacks per actuator: 1 ("abs") or 2 ("split": p+, p-)
+    between_points: int = 0  # power quadrature points per interval besides its three nodes
 
     def __post_init__(self):
         nq, nv, nu, nc = self.nq, self.nv, self.nu, self.nc
@@ -44,12 +49,18 @@ class Layout:
         self.sl_gam = slice(o, o + 2 * nc); o += 2 * nc
         self.sl_s = slice(o, o + self.power_slacks * nu); o += self.power_slacks * nu
         self.node_size = o
+        self.interval_size = self.between_points * self.power_slacks * nu
         node_off, dom, loc, dt_idx, imp_idx = [], [], [], [], []
+        int_off, int_nodes, int_dom = [], [], []
         o = 0
         for n, M in enumerate(self.nodes):
             for k in range(M):
                 node_off.append(o); dom.append(n); loc.append(k)
                 o += self.node_size
+                if k % 2 == 1:
+                    g = len(node_off) - 1
+                    int_off.append(o); int_nodes.append((g - 1, g, g + 1)); int_dom.append(n)
+                    o += self.interval_size
             dt_idx.append(o); o += 1
             imp = {}
             for c in self.impulse_points[n]:
@@ -61,6 +72,9 @@ class Layout:
         self.node_domain = np.array(dom)
         self.node_local = np.array(loc)
         self.dt_idx = np.array(dt_idx)
+        self.int_off = np.array(int_off, dtype=int)            # (I,) start of each interval's block
+        self.int_nodes = np.array(int_nodes, dtype=int).reshape(-1, 3)  # (I, 3) its nodes k-1, k, k+1
+        self.int_domain = np.array(int_dom, dtype=int)          # (I,)
         self.imp_idx = imp_idx
         self.N = len(node_off)
         starts = np.cumsum((0,) + tuple(self.nodes))
@@ -71,6 +85,11 @@ class Layout:
         """Global indices of a node field: shape (len(nodes), width)."""
         nodes = np.arange(self.N) if nodes is None else np.asarray(nodes)
         return self.node_off[nodes][:, None] + np.arange(sl.start, sl.stop)[None, :]
+
+    def interval_idx(self) -> np.ndarray:
+        """Global indices of the between-node power slacks: (I, E, nu, slacks)."""
+        E, nu, ps = self.between_points, self.nu, self.power_slacks
+        return self.int_off[:, None, None, None] + np.arange(E * nu * ps).reshape(E, nu, ps)[None]
 
     def node_view(self, x: np.ndarray) -> np.ndarray:
         """(N, node_size) view of the node part of x (nodes are not contiguous

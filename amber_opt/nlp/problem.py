@@ -19,14 +19,24 @@ from ..hybrid import ContactSequence, heel_toe_walking
 from ..model import RobotModel, load_amber3
 from ..terms import NodeTerms
 from ..terrain import as_terrain
-from .blocks import (Anchor, Collocation, ContactAcceleration, ContactDistance, ContactSlip, ContactVelocity,
+from ..hermite_simpson import between_points
+from .blocks import (Anchor, BetweenNodeCone, BetweenNodeDynamics, BetweenNodePower, BetweenNodeTorque,
+                     Collocation, VelocityDefect, ContactAcceleration, ContactDistance, ContactSlip, ContactVelocity,
                      Dynamics, FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Transition)
-from .cost import CostOfTransport, ImpactLoss
+from .cost import CostOfTransport, ImpactLoss, Smoothing
 from .evaluation import Evaluator, structural_masks
 from .layout import Layout
 from .schedule import compile_schedule, impulse_points
 from .settings import Settings
-from .variables import variable_bounds, variable_scale
+from .variables import torque_bound, variable_bounds, variable_scale
+
+
+#: fractions of every node interval where the torque bound and the friction cone are held
+#: between the nodes (with ``power_subintervals`` > 2): k / 8 but the midpoint. The
+#: quadratics of u and of the forces can overshoot between samples by their curvature
+#: times the squared spacing over 8; at quarters alone the forces left the cone by up to
+#: 9 N between them on (15, 15, 15, 5) nodes, against verify's 1 % of the weight.
+LIMIT_FRACTIONS = (0.125, 0.25, 0.375, 0.625, 0.75, 0.875)
 
 
 def check_nodes(nodes, ndom):
@@ -93,16 +103,7 @@ class GaitNLP:
                              f"{r.contact_frames}")
         self.nodes = check_nodes(nodes, len(seq))
         self.seq = seq.with_nodes(self.nodes)
-        self.settings = s = Settings.from_kwargs(**settings)
-        if s.pitch_range is None:  # the paper's rule for this terrain, narrowed to the margin
-            lo, hi = (float(v) for v in self.terrain.default_pitch_range())
-            if s.pitch_max is not None:
-                lo, hi = max(lo, -float(s.pitch_max)), min(hi, float(s.pitch_max))
-            s.pitch_range = (lo, hi)
-        if (s.hip_speed_min is not None and s.ascent_hip_speed_min is not None
-                and float(self.terrain.angle) >= float(s.ascent_angle)):
-            # the hip-speed margin of ascents (version 0.12.0; from 0.05 rad in 0.13.0)
-            s.hip_speed_min = max(float(s.hip_speed_min), float(s.ascent_hip_speed_min))
+        self.settings = s = Settings.from_kwargs(**settings).for_terrain(self.terrain)
         if len(s.min_duration) != len(seq):
             raise ValueError(f"min_duration: expected {len(seq)} values, got {s.min_duration!r}")
         if s.anchor not in r.contact_frames:
@@ -113,7 +114,8 @@ class GaitNLP:
         perm = r.relabel.contact_perm
         self.layout = L = Layout(r.nq, r.nv, r.nu, r.nc, self.nodes,
                                  impulse_points(self.seq, list(r.contact_frames), perm),
-                                 power_slacks=2 if s.power == "split" else 1)
+                                 power_slacks=2 if s.power == "split" else 1,
+                                 between_points=len(between_points(s.power_subintervals)[0]))
         self.n = L.n
         self.schedule = compile_schedule(self.seq, r.contact_frames, r.contact_body, perm,
                                          L.domain_nodes, s.transcription)
@@ -122,13 +124,17 @@ class GaitNLP:
         self.blocks = self._make_blocks()
         mid = next((b for b in self.blocks if isinstance(b, MidpointDistance)), None)
         impacts = {b.n: b for b in self.blocks if isinstance(b, Transition) and b.impact}
+        between = next((b for b in self.blocks if isinstance(b, BetweenNodeDynamics)), None)
         self.evaluator = Evaluator(L, r, self.t, self.nvec, midpoints=mid, impacts=impacts,
-                                   with_acceleration=self.index1)
-        self.cost = CostOfTransport(L, r.weight, ImpactLoss(L, r, self.seq) if s.cost_impacts else None)
+                                   with_acceleration=self.index1, between=between)
+        self.cost = CostOfTransport(L, r.weight, ImpactLoss(L, r, self.seq) if s.cost_impacts else None,
+                                    sub=s.power_subintervals)
         self.simpson_factors = self.cost.c
         # variable bounds; rows: pattern and bounds of every block, stacked once
         vb = variable_bounds(L, r, self.terrain, s, self.schedule, self.seq)
         self.lb, self.ub, self.umax, self.vmax, self.d_lower = vb.lb, vb.ub, vb.umax, vb.vmax, vb.d_lower
+        self.smoothing = (Smoothing(L, s.smoothing, dict(u=float(np.max(self.umax)), lam=r.weight, a=s.accel_max),
+                                    s.smoothing_fields) if s.smoothing > 0 else None)
         rows, cols, cl, cu, self.row_offsets, off = [], [], [], [], {}, 0
         for blk in self.blocks:
             jr, jc = blk.pattern()
@@ -156,12 +162,23 @@ class GaitNLP:
     def _make_blocks(self):
         """The constraint blocks in row order: the equations of Sec. III-IV."""
         L, r, s, mk, ter = self.layout, self.robot, self.settings, self.masks, self.terrain
-        blocks = [Collocation(L),                                              # Eq. 3
-                  Dynamics(L, mk, self.t, self.nvec),                          # Eq. 4
+        blocks = [Collocation(L)]                                              # Eq. 3
+        if s.velocity_defect_max is not None:                                    # Eq. 3 between nodes
+            blocks.append(VelocityDefect(L, s.velocity_defect_max))
+        blocks += [
+                   Dynamics(L, mk, self.t, self.nvec),                          # Eq. 4
                   FrictionCone(L, s.mu),                                       # Eqs. 13-15
                   ContactDistance(L, mk, ter),                                 # Eqs. 13-16
                   ContactVelocity(L, mk, self.t, self.nvec),                   # Eqs. 13-15
                   PowerSplit(L, r.actuated) if s.power == "split" else PowerSlack(L, r.actuated)]
+        if L.between_points:                                                     # Eqs. 9-11 between nodes
+            blocks.append(BetweenNodePower(L, r.actuated, between_points(s.power_subintervals)[0]))
+        if L.between_points:                                                     # bounds between nodes
+            blocks += [BetweenNodeTorque(L, torque_bound(r, s), LIMIT_FRACTIONS),
+                       BetweenNodeCone(L, s.mu, LIMIT_FRACTIONS)]
+        if s.dynamics_between_nodes is not None:                                 # Eq. 4 between nodes
+            blocks.append(BetweenNodeDynamics(L, mk, between_points(s.power_subintervals)[0],
+                                              s.dynamics_between_nodes))
         if self.index1:                                                          # Eq. 4, contact rows
             blocks.append(ContactAcceleration(L, mk, self.t, self.nvec))
         if s.slip_band is not None:                                              # Eqs. 13-15, in position
@@ -198,11 +215,16 @@ class GaitNLP:
         return self.cost.energy(x)
 
     def objective(self, x):
-        """Cost of transport, Eq. 11: energy / (m g d)."""
-        return self.cost.value(x)
+        """Cost of transport, Eq. 11: energy / (m g d), plus the roughness penalty
+        (``Settings.smoothing``) where it is on."""
+        if self.smoothing is None:
+            return self.cost.value(x)
+        return self.cost.value(x) + self.smoothing.value(x)
 
     def gradient(self, x):
-        return self.cost.gradient(x)
+        if self.smoothing is None:
+            return self.cost.gradient(x)
+        return self.cost.gradient(x) + self.smoothing.gradient(x)
 
     def constraints_all(self, x):
         """Every block's rows, bounded or not (``row_offsets`` index into this)."""

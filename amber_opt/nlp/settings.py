@@ -24,6 +24,10 @@ PITCH_MAX = 0.15
 #: (Ramp(0.2) only); 0.05 from 0.13.0, so that Ramp(0.1) has it too
 ASCENT_HIP_SPEED_MIN = 0.5
 ASCENT_ANGLE = 0.05
+#: sub-intervals of the cost's quadrature per node interval (``power_subintervals``)
+POWER_SUBINTERVALS = 4
+#: band (N m) of Eq. 4 at the between-node quadrature points (``dynamics_between_nodes``)
+DYNAMICS_BETWEEN_NODES = 1.5
 
 
 @dataclass
@@ -100,6 +104,43 @@ class Settings:
         uses for friction; LICQ holds where u = v = 0); ``"abs"``: one slack,
         ``s >= u_i v_i`` and ``s >= -u_i v_i`` (both rows share one gradient
         where u = v = 0, so LICQ fails there).
+    power_subintervals : int, default 4
+        The cost's quadrature of Eq. 9's power: composite Simpson on this many
+        (even) sub-intervals of every node interval. 2 is Eq. 10, Simpson's
+        rule on the nodes (the paper's); more adds quadrature points between
+        the nodes (:class:`~amber_opt.nlp.blocks.power.BetweenNodePower`),
+        where the power is that of the motion the collocation describes (u on
+        the quadratic through the interval's nodes, v on the cubic through
+        (v, a)). Why not 2: with the power sampled at the nodes only, the
+        optimum puts u = 0 or v = 0 on every joint at every node and does its
+        work between them, so Eq. 10 reports a fraction of what the motion
+        costs (benchmarks/README.md, "Gaits that are what they report").
+    velocity_defect_max : float or None, default None
+        Bound (m/s, rad/s) on the gap between the two velocities of the
+        Hermite-Simpson interpolant of every interval (the derivative of the q
+        cubic and the v cubic; :class:`~amber_opt.nlp.blocks.collocation.VelocityDefect`).
+        0: consistent by construction (the acceleration linear on every
+        interval). None: no such rows (Eq. 3 alone).
+    dynamics_between_nodes : float or None, default 1.5
+        Impose Eq. 4 also at the cost's between-node quadrature points
+        (``power_subintervals`` >= 4), on the motion the collocation
+        describes (:class:`~amber_opt.nlp.blocks.dynamics.BetweenNodeDynamics`),
+        to within this band (N m; N on the base's x, z). Why: at the nodes
+        alone, torques, forces and accelerations that zigzag from node to
+        node (directions the cost does not see) and fast transients leave
+        the motion between the nodes off its dynamics by tens of N m; held at
+        five points of every interval, the largest residual anywhere stays
+        under ``verify``'s limit (5 % of the torque bound). 0 (an equality)
+        over-constrains the quadratic torques and forces: flat seeds reach
+        the iteration cap. None: at the nodes only (the paper's NLP).
+    smoothing : float, default 0.0
+        Weight of the roughness penalty added to the cost
+        (:class:`~amber_opt.nlp.cost.Smoothing`): the squared second
+        differences of consecutive nodes' ``smoothing_fields``, each over its
+        typical size. 0: off (Eq. 11 alone).
+    smoothing_fields : tuple of str, default ("u", "lam", "a")
+        Which node fields the penalty smooths: torques, contact forces,
+        accelerations.
     midpoint_clearance : bool, default True
         Impose Eq. 16 (``Phi >= 0``) also between adjacent nodes, on the cubic
         Hermite of q with v, for points inactive at both nodes.
@@ -319,6 +360,11 @@ class Settings:
     travel_max: float = 3.0
     anchor: str = "l_toe"
     power: str = "split"
+    power_subintervals: int = POWER_SUBINTERVALS
+    velocity_defect_max: float | None = None
+    dynamics_between_nodes: float | None = DYNAMICS_BETWEEN_NODES
+    smoothing: float = 0.0
+    smoothing_fields: tuple = ("u", "lam", "a")
     midpoint_clearance: bool = True
     midpoint_samples: int | None = None
     clearance_margin: float = 0.0
@@ -353,6 +399,31 @@ class Settings:
             raise ValueError(f"transcription: expected one of {TRANSCRIPTIONS}, got {self.transcription!r}")
         if self.unbounded_velocity not in ("drop", "bounded"):
             raise ValueError(f"unbounded_velocity: expected 'drop' or 'bounded', got {self.unbounded_velocity!r}")
+        v = self.power_subintervals
+        if isinstance(v, bool) or not isinstance(v, int) or v < 2 or v % 2 or v > 32:
+            raise ValueError(f"power_subintervals: expected an even number in 2..32, got {v!r}")
+        v = self.velocity_defect_max
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                              or v < 0):
+            raise ValueError(f"velocity_defect_max: expected a speed >= 0 (m/s, rad/s) or None, got {v!r}")
+        v = self.dynamics_between_nodes
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                              or v < 0):
+            raise ValueError(f"dynamics_between_nodes: expected a band >= 0 (N m) or None, got {v!r}")
+        if v is not None and self.power_subintervals < 4:
+            raise ValueError("dynamics_between_nodes: needs between-node points, power_subintervals >= 4 "
+                             f"(got {self.power_subintervals}); the paper's NLP at the nodes only is "
+                             "power_subintervals=2 with dynamics_between_nodes=None")
+        v = self.smoothing
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"smoothing: expected a weight >= 0, got {v!r}")
+        try:
+            fields = tuple(self.smoothing_fields)
+        except TypeError:
+            fields = None
+        if not fields or any(f not in ("u", "lam", "a") for f in fields) or len(set(fields)) != len(fields):
+            raise ValueError(f"smoothing_fields: expected some of 'u', 'lam', 'a', got {self.smoothing_fields!r}")
+        self.smoothing_fields = fields
         if self.power not in ("split", "abs"):
             raise ValueError(f"power: expected 'split' or 'abs', got {self.power!r}")
         lo, hi = self.dt_bounds
@@ -427,6 +498,30 @@ class Settings:
             raise ValueError(f"ascent_angle: expected a slope in [0, pi/2) rad, got {v!r}")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
+
+    def for_terrain(self, terrain) -> "Settings":
+        """These settings with every terrain-dependent rule resolved, in one place (a copy):
+
+        * ``pitch_range`` None: the paper's rule for the terrain
+          (``Terrain.default_pitch_range``), narrowed to ``+-pitch_max``;
+        * ``hip_speed_min`` raised to ``ascent_hip_speed_min`` on a ramp rising
+          ``ascent_angle`` or more;
+        * ``midpoint_samples`` None: :meth:`samples_between_nodes`.
+
+        What :class:`~amber_opt.nlp.GaitNLP` solves and a sweep store records."""
+        out = dataclasses.replace(self)
+        if out.pitch_range is None:
+            lo, hi = (float(v) for v in terrain.default_pitch_range())
+            if out.pitch_max is not None:
+                lo, hi = max(lo, -float(out.pitch_max)), min(hi, float(out.pitch_max))
+            out.pitch_range = (lo, hi)
+        else:
+            out.pitch_range = tuple(float(v) for v in out.pitch_range)
+        if (out.hip_speed_min is not None and out.ascent_hip_speed_min is not None
+                and float(terrain.angle) >= float(out.ascent_angle)):
+            out.hip_speed_min = max(float(out.hip_speed_min), float(out.ascent_hip_speed_min))
+        out.midpoint_samples = self.samples_between_nodes(terrain)
+        return out
 
     def samples_between_nodes(self, terrain) -> int:
         """Between-node clearance samples per interval on ``terrain``:

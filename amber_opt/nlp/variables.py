@@ -34,6 +34,12 @@ def is_toe_roll(domain) -> bool:
     return len(domain.active) == 1 and domain.active[0].endswith("toe")
 
 
+def torque_bound(robot, s) -> np.ndarray:
+    """|u| bound per actuator (N m): the robot's (or ``torque_max``), less ``torque_headroom``."""
+    umax = robot.torque_limit if s.torque_max is None else np.full(robot.nu, s.torque_max)
+    return (1.0 - s.torque_headroom) * np.asarray(umax, float)  # the share left to feedback
+
+
 def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     """Bounds of every variable. ``L`` Layout, ``s`` Settings, ``sched`` the
     compiled ContactSchedule of the ContactSequence ``seq``."""
@@ -62,10 +68,12 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
         lb[idx(L.sl_v)[:, 0]] = s.hip_speed_min
     lb[idx(L.sl_a)], ub[idx(L.sl_a)] = -s.accel_max, s.accel_max
     # --- torques and power slacks (Eqs. 9-11: s <= |u| |v| at the bounds)
-    umax = r.torque_limit if s.torque_max is None else np.full(r.nu, s.torque_max)
-    umax = (1.0 - s.torque_headroom) * np.asarray(umax, float)  # the share left to feedback
+    umax = torque_bound(r, s)
     lb[idx(L.sl_u)], ub[idx(L.sl_u)] = -umax, umax
     lb[idx(L.sl_s)], ub[idx(L.sl_s)] = 0.0, np.repeat(umax * vmax[r.actuated], L.power_slacks)
+    if L.between_points:  # the between-node power slacks: the same bounds
+        ib = L.interval_idx()
+        lb[ib], ub[ib] = 0.0, (umax * vmax[r.actuated])[None, None, :, None]
     # --- contact forces (Eqs. 13-15): >= 0 active, = 0 inactive and at a guard
     lam = idx(L.sl_lam).reshape(L.N, L.nc, 3)
     act = sched.active
@@ -138,6 +146,8 @@ def variable_scale(L, weight) -> np.ndarray:
     for sl, t in ((L.sl_q, 1.0), (L.sl_v, 1.0), (L.sl_a, 10.0), (L.sl_u, 20.0), (L.sl_lam, weight),
                   (L.sl_gam, 1.0), (L.sl_s, 20.0)):
         typ[L.idx(sl)] = t
+    if L.between_points:
+        typ[L.interval_idx()] = 20.0
     typ[L.dt_idx] = 0.02
     for imp in L.imp_idx:
         for it, inn in imp.values():

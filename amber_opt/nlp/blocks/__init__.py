@@ -3,9 +3,10 @@
 =================  ==========================================  ==================
 module             blocks                                      equations
 =================  ==========================================  ==================
-``collocation``    :class:`Collocation`                        Eq. 3
+``collocation``    :class:`Collocation`, :class:`VelocityDefect`  Eq. 3
 ``dynamics``       :class:`Dynamics`, :class:`ContactAcceleration`  Eq. 4
-``power``          :class:`PowerSplit`, :class:`PowerSlack`    Eqs. 9-11
+``power``          :class:`PowerSplit`, :class:`PowerSlack`,    Eqs. 9-11
+                   :class:`BetweenNodePower`
 ``contact``        :class:`FrictionCone`, :class:`ContactDistance`,
                    :class:`ContactVelocity`, :class:`ContactSlip`  Eqs. 13-16
 ``clearance``      :class:`MidpointDistance`, :class:`SoleClearance`  Eq. 16 between nodes
@@ -18,13 +19,13 @@ construction, ``bounds(schedule, settings)``, ``scale(weight)``,
 """
 from .base import Block
 from .clearance import MidpointDistance, SoleClearance
-from .collocation import Collocation
-from .contact import ContactDistance, ContactSlip, ContactVelocity, FrictionCone
-from .dynamics import ContactAcceleration, Dynamics
-from .power import PowerSlack, PowerSplit
+from .collocation import Collocation, VelocityDefect
+from .contact import BetweenNodeCone, ContactDistance, ContactSlip, ContactVelocity, FrictionCone
+from .dynamics import BetweenNodeDynamics, ContactAcceleration, Dynamics
+from .power import BetweenNodePower, BetweenNodeTorque, PowerSlack, PowerSplit
 from .transition import Anchor, Transition
 
-__all__ = ["Block", "Collocation", "Dynamics", "ContactAcceleration", "PowerSlack", "PowerSplit",
+__all__ = ["Block", "Collocation", "VelocityDefect", "Dynamics", "ContactAcceleration", "BetweenNodeDynamics", "PowerSlack", "PowerSplit", "BetweenNodePower", "BetweenNodeTorque", "BetweenNodeCone",
            "FrictionCone", "ContactDistance", "ContactVelocity", "ContactSlip", "MidpointDistance",
            "SoleClearance",
            "Transition", "Anchor"]

@@ -83,3 +83,67 @@ class Collocation(Block):
                         -(xd[0] + 4 * xd[1] + xd[2]) / 6]
             out.extend(e.ravel() for e in ents)
         return np.concatenate(out)
+
+
+#: the largest of |s (s - 1/2) (s - 1)| on [0, 1], times 2/3: how the gap between the
+#: interval's two velocity interpolants scales with h (a_{k-1} - 2 a_k + a_{k+1})
+DEFECT_FACTOR = 2.0 / 3.0 / (12.0 * np.sqrt(3.0))
+
+
+class VelocityDefect(Block):
+    """The gap between the two velocities of the Hermite-Simpson interpolant
+    (Eq. 3), per interval (k-1, k, k+1) and coordinate::
+
+        dt_n (a_{k-1} - 2 a_k + a_{k+1}) / (18 sqrt 3)
+
+    On an interval, q(t) is the cubic through (q, v) at the knots and v(t) the
+    cubic through (v, a) at the knots; the collocation makes them agree at the
+    three nodes, and between them ``v(t) - dq/dt`` is this value times
+    ``s (s - 1/2) (s - 1) / max|s (s - 1/2) (s - 1)|``. Bounded by
+    ``+-Settings.velocity_defect_max``: at 0 the velocity interpolation is
+    consistent by construction (the acceleration is linear on each interval,
+    q a C2 cubic spline through the knots); without the bound, accelerations
+    that alternate between knot and midpoint let the motion move between the
+    nodes in ways the nodes do not show."""
+
+    name, equation = "velocity_defect", "Eq. 3 (between nodes)"
+
+    def __init__(self, L, bound):
+        self.L = L
+        nv = L.nv
+        trip = L.int_nodes
+        self.trip = trip
+        self.dt_cols = L.dt_idx[L.int_domain]
+        I = len(trip)
+        self.rows = I * nv
+        e = np.arange(nv)
+        off = L.node_off[trip]
+        a0 = L.sl_a.start
+        rows = np.arange(I)[:, None] * nv + e[None, :]
+        cols = [off[:, 0:1] + a0 + e, off[:, 1:2] + a0 + e, off[:, 2:3] + a0 + e,
+                np.repeat(self.dt_cols[:, None], nv, axis=1)]
+        self.jr = np.concatenate([rows.ravel()] * 4)
+        self.jc = np.concatenate([c.ravel() for c in cols])
+        self.cl = np.full(self.rows, -float(bound))
+        self.cu = np.full(self.rows, float(bound))
+
+    def scale(self, weight):
+        """Typical size 0.1 m/s (rad/s)."""
+        return np.full(self.rows, 0.1)
+
+    def _parts(self, E):
+        t, L = self.trip, self.L
+        h = E.x[self.dt_cols][:, None]
+        A = [E.a[t[:, j]] for j in range(3)]
+        return h, A
+
+    def values(self, E):
+        h, A = self._parts(E)
+        return (DEFECT_FACTOR * h * (A[0] - 2 * A[1] + A[2])).ravel()
+
+    def jac(self, E):
+        h, A = self._parts(E)
+        one = np.ones_like(A[0])
+        c = DEFECT_FACTOR * h * one
+        return np.concatenate([c.ravel(), (-2 * c).ravel(), c.ravel(),
+                               (DEFECT_FACTOR * (A[0] - 2 * A[1] + A[2])).ravel()])

@@ -221,3 +221,58 @@ class ContactSlip(Block):
             m = self.Mj[c]
             out += [G[self.g, c][:, m].ravel(), -G[self.first[self.g], c][:, m].ravel()]
         return np.concatenate(out)
+
+
+class BetweenNodeCone(Block):
+    """The friction cone of Eq. 13 between the nodes: at the cost's between-node points s of every
+    interval (k-1, k, k+1), on the contact forces' quadratic through the three nodes,
+    ``mu f_n(s) - f_t(s) >= 0`` and ``mu f_n(s) + f_t(s) >= 0`` per point active in the
+    interval's domain (with ``f_n = lam_n``, ``f_t = lam_x+ - lam_x-``; the two rows give
+    ``f_n(s) >= 0`` too): at the nodes the forces are in the cone, between them their
+    quadratic may leave it. Rows (interval, point s, contact, sign); free where inactive."""
+
+    name, equation = "between_node_cone", "Eq. 13 (between nodes)"
+
+    def __init__(self, L, mu, fractions):
+        from ...hermite_simpson import quadratic_weights
+        self.L, self.mu = L, float(mu)
+        self.f = np.asarray(fractions, float)
+        E_, nc, I = len(self.f), L.nc, len(L.int_off)
+        self.Lq = np.stack(quadratic_weights(self.f), axis=1)             # (E, 3)
+        off = L.node_off[L.int_nodes]                                        # (I, 3)
+        l0 = L.sl_lam.start
+        # row (i, e, c, sign): columns lam_n, lam_x-, lam_x+ of point c at the 3 nodes
+        coef = np.array([[self.mu, 1.0, -1.0], [self.mu, -1.0, 1.0]])       # (sign, component)
+        R = np.arange(I * E_ * nc * 2).reshape(I, E_, nc, 2)
+        rows, cols, vals = [], [], []
+        for j in range(3):
+            for comp in range(3):
+                col = off[:, j, None] + l0 + 3 * np.arange(nc)[None, :] + comp          # (I, nc)
+                rows.append(R)
+                cols.append(np.broadcast_to(col[:, None, :, None], R.shape))
+                vals.append(np.broadcast_to(self.Lq[None, :, j, None, None] * coef[None, None, None, :, comp],
+                                            R.shape))
+        self.jr = np.concatenate([r.ravel() for r in rows])
+        self.jc = np.concatenate([c.ravel() for c in cols])
+        self._vals = np.concatenate([v.ravel() for v in vals])
+        self.rows = R.size
+        self._shape = R.shape
+        self.cl = np.zeros(self.rows)
+        self.cu = np.full(self.rows, INF)
+
+    def bounds(self, sched, settings):
+        act = sched.active[self.L.int_nodes[:, 1]]                           # (I, nc): the domain's points
+        lo = np.where(act[:, None, :, None], 0.0, -INF)
+        return np.broadcast_to(lo, self._shape).ravel().copy(), np.full(self.rows, INF)
+
+    def scale(self, weight):
+        return np.full(self.rows, weight)
+
+    def values(self, E):
+        lam = E.lam[self.L.int_nodes]                                         # (I, 3, nc, 3)
+        ls = np.einsum("ej,ijck->ieck", self.Lq, lam)                         # (I, E, nc, 3)
+        fn, ft = ls[..., 0], ls[..., 2] - ls[..., 1]
+        return np.stack([self.mu * fn - ft, self.mu * fn + ft], axis=-1).ravel()
+
+    def jac(self, E):
+        return self._vals

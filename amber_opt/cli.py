@@ -32,13 +32,14 @@ POS_FLOAT = _number(float, 0.0, "a number > 0")
 #: API field names in error messages -> the flag the user typed, per subcommand
 FLAG_OF = {
     "solve": {"nodes": "--nodes", "total_mass": "--mass", "seed": "--seed", "initial_guess": "--init",
-              "ipopt_options": "--ipopt"},
+              "ipopt_options": "--ipopt", "path": "--out"},
     "sweep": {"nodes": "--nodes", "n": "--n", "seed": "--seed", "store": "--store", "workers": "--workers",
               "total_mass": "--mass", "simulate": "--simulate",
               "max_wall_time": "--max-wall-time", "ipopt_options": "--ipopt"},
     "table2": {"nodes": "--nodes", "n": "--seeds", "store": "--store", "--terrain": "--terrains",
                "workers": "--workers", "simulate": "--simulate"},
     "plot": {"gait": "path"},
+    "export": {"rate": "--rate"},
     "summary": {"total_mass": "--mass"},
 }
 
@@ -93,6 +94,8 @@ def _out_path(text: str, flag: str = "--out", suffixes=None):
     import os
     from pathlib import Path
     out = Path(text)
+    if out.is_dir():
+        raise ValueError(f"{flag}: {text!r} is a directory; give a file name (e.g. {str(out / 'gait.npz')!r})")
     if suffixes and out.suffix.lower() not in suffixes:
         raise ValueError(f"{flag}: expected a file ending in {' or '.join(suffixes)}, got {text!r}")
     parent = out.parent if str(out.parent) else Path(".")
@@ -145,7 +148,10 @@ def _solve(args) -> int:
             sys.stderr.flush()
     init = _load_gait(args.init, "--init") if args.init else None
     robot = _robot(args)
-    gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
+    ipopt = parse_kv(args.ipopt, "--ipopt")
+    if args.max_iter is not None:
+        ipopt["max_iter"] = args.max_iter
+    gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=ipopt,
                       progress=None if args.quiet else progress, initial_guess=init, robot=robot,
                       preset=args.preset, **parse_kv(args.set, "--set"))
     if not args.quiet:
@@ -304,6 +310,33 @@ def _check(args) -> int:
     return 0 if rep.ok else 1
 
 
+def _simulate(args) -> int:
+    gait = _load_gait(args.gait)
+    try:
+        from .sim.mujoco_model import import_mujoco
+        import_mujoco()
+    except ImportError as e:
+        raise ValueError(f"simulate: {e}") from None
+    from .sim.controllers import OutputController, PDController
+    from .sim.validate import walk_test
+    ctrl = OutputController() if args.controller == "output" else PDController()
+    if not gait.success:
+        sys.stderr.write(f"amber-opt: warning: {args.gait} did not converge (status {gait.status}); "
+                         "simulating its last iterate\n")
+    rep = walk_test(gait, steps=args.steps, robust=args.robust, controller=ctrl)
+    sat = f"largest share of time at a torque limit {100 * rep.saturation:.0f} %"
+    if rep.walks:
+        print(f"walks: {rep.steps} of {rep.of} steps; COT in simulation {rep.cot_sim:.4f} (plan {gait.cot:.4f}); {sat}")
+    else:
+        cause = f"; first anomaly: {rep.cause} ({rep.cause_detail})" if rep.cause else ""
+        print(f"falls: {rep.steps} of {rep.of} steps; {rep.reason}{cause}; {sat}")
+    for name, (k, why) in rep.trials.items():
+        print(f"  {name:10s} {k} of {rep.robust_steps} steps{'; ' + why if why else ''}")
+    if rep.robust is not None:
+        print("robust: survives every trial" if rep.robust else "robust: no")
+    return 0 if rep.walks and rep.robust is not False else 1
+
+
 def _common(p, nodes_default="21,21,21,5"):
     p.add_argument("--terrain", default="flat",
                    help="flat | ramp:ALPHA (rad) | stairs:H[,W[,PROFILE]] (m; PROFILE smooth|literal)")
@@ -314,11 +347,11 @@ def _common(p, nodes_default="21,21,21,5"):
 
 
 def _preset_option(p):
-    from .presets import PRESETS
+    from .presets import PRESETS, PRESET_SUMMARY
     p.add_argument("--preset", default=None, choices=list(PRESETS),
-                   help="named settings for the terrain (paper: Table II's domain durations and the fitted d_min; "
-                        "walk: margins for walking the gait, a toe roll of at most 0.3 s; "
-                        "see amber_opt.presets); --set wins over it (default: none)")
+                   help="named settings, against the defaults: "
+                        + "; ".join(f"{k}: {PRESET_SUMMARY[k]}" for k in PRESETS)
+                        + " (amber_opt/presets.py); --set wins over it (default: none)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -335,7 +368,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_summary)
 
     v = sub.add_parser("solve", help="solve one periodic step from a seeded random guess", formatter_class=RD,
-                       description="Solve one periodic walking step and write the gait (.npz).\n"
+                       description="Solve one periodic walking step and write the gait (.npz). At the paper's nodes a solve\n"
+                                   "takes one to three minutes on one core; stairs (two stages) and finer nodes longer.\n"
                                    "exit 0: converged, 1: solver failure (file still written), 2: bad input\n"
                                    "examples:\n  amber-opt solve --terrain flat --plot flat.png\n"
                                    "  amber-opt solve --terrain ramp:0.1 --seed 3 --out ramp.npz --ipopt max_iter=2000\n"
@@ -351,12 +385,16 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--robot", default=None, metavar="JSON",
                    help="another robot: a JSON file with urdf, contact_frames, actuated_joints, leg_swap, "
                         "contact_swap (see amber_opt.model.load_robot_file; default AMBER 3)")
+    v.add_argument("--max-iter", type=NONNEG_INT, default=None, metavar="N",
+                   help="IPOPT's iteration cap (default 1500; a solve of the paper's nodes takes 250-500)")
     v.add_argument("--quiet", action="store_true", help="no progress line")
     v.add_argument("--verbose", action="store_true", help="a progress line every iteration")
     v.set_defaults(func=_solve)
 
     w = sub.add_parser("sweep", help="multi-start study: one terrain from many seeded guesses", formatter_class=RD,
-                       description="Solve a terrain from N seeded random guesses (resumable: rerun to continue).\n"
+                       description="Solve a terrain from N seeded random guesses (resumable: rerun to continue; Ctrl-C keeps\n"
+                                   "every finished run). Each run takes one to three minutes of a core: 200 runs on\n"
+                                   "2 cores are about 2 hours.\n"
                                    "examples:\n  amber-opt sweep --terrain flat --n 200 --store runs/flat\n"
                                    "  amber-opt sweep --terrain ramp:-0.1 --n 50 --store runs/r01 --workers 2\n"
                                    "  amber-opt sweep --terrain flat --n 200 --store runs/flat --scheduler tcp://host:8786")
@@ -377,7 +415,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(func=_sweep)
 
     t = sub.add_parser("table2", help="the paper's Table II beside ours", formatter_class=RD,
-                       description="Solve (or resume) the paper's seven terrains and print Table II beside ours.\n"
+                       description="Solve (or resume) the paper's seven terrains and print Table II beside ours: 7 x SEEDS\n"
+                                   "runs of one to three minutes of a core each (--seeds 10 on 2 cores: about an hour).\n"
                                    "examples:\n  amber-opt table2 --seeds 10 --store runs/table2 --plot fig6.png\n"
                                    "  amber-opt table2 --seeds 200 --store runs/table2   # the paper's study\n"
                                    "  amber-opt table2 --preset paper --seeds 4   # under the paper's timing")
@@ -428,6 +467,21 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--rate", type=POS_FLOAT, default=1000.0, help="samples per second (default 1000)")
     ex.set_defaults(func=_export)
 
+    sm = sub.add_parser("simulate", help="walk a gait in MuJoCo: does it walk, and if not, why it fell",
+                        formatter_class=RD,
+                        description="Walk a gait STEPS steps in MuJoCo (needs pip install 'amber_opt[sim]'), the\n"
+                                    "plan repeated with relabelling under a feedback controller; seconds to a minute.\n"
+                                    "exit 0: walks (and with --robust survives every trial), 1: falls\n"
+                                    "example: amber-opt simulate gait.npz --steps 20 --robust")
+    sm.add_argument("gait", help="gait file (.npz)")
+    sm.add_argument("--steps", type=POS_INT, default=20, help="steps to walk (default 20)")
+    sm.add_argument("--controller", choices=["output", "pd"], default="output",
+                    help="output: output tracking, indexed by the hip's progress (default); pd: feedforward + "
+                         "joint PD by time (the baseline)")
+    sm.add_argument("--robust", action="store_true",
+                    help="also pushes of +-5 N s on the torso and its mass off by +-10 %% (10 steps each)")
+    sm.set_defaults(func=_simulate)
+
     ck = sub.add_parser("check", help="verify a gait (dynamics at and between nodes, contacts, periodicity, "
                                       "COT of the motion, energy)",
                         formatter_class=RD, description="Run verify() on a gait; exit 0 if it converged and every "
@@ -448,6 +502,11 @@ def main(argv=None) -> int:
     except (ValueError, TypeError, FileNotFoundError, FileExistsError) as e:
         sys.stderr.write(f"amber-opt: error: {_name_the_flag(args.cmd, str(e))}\n")
         return 2
+    except BrokenPipeError:  # `amber-opt ... | head`: the reader left; say nothing more
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
     except KeyboardInterrupt as e:
         sys.stderr.write(f"amber-opt: interrupted{': ' + str(e) if str(e) else ''}\n")
         return 130

@@ -33,10 +33,14 @@ def column_names(robot, gait):
     return qn, vn, un, fn
 
 
+#: highest export rate (Hz): 100 kHz is far above any controller's and keeps a step's file in memory
+MAX_RATE = 1e5
+
+
 def resample(gait, rate: float = 1000.0) -> dict:
     """Samples at ``rate`` Hz over one step: dict of t, domain, q, v, u, forces (arrays)."""
-    if not (isinstance(rate, (int, float)) and np.isfinite(rate) and rate > 0):
-        raise ValueError(f"rate: expected a sampling rate in Hz > 0, got {rate!r}")
+    if not (isinstance(rate, (int, float)) and np.isfinite(rate) and 0 < rate <= MAX_RATE):
+        raise ValueError(f"rate: expected a sampling rate in Hz in (0, {MAX_RATE:g}], got {rate!r}")
     t_nodes, dom = np.asarray(gait.t), np.asarray(gait.domain)
     T = float(t_nodes[-1])
     ts = np.arange(0.0, T + 0.5 / rate, 1.0 / rate)

@@ -59,6 +59,8 @@ whatever the defaults become. Not the paper's. Every choice:
 """
 from __future__ import annotations
 
+from .paper import TABLE_II
+
 #: dt_1 = dt_2 behind every Table II step time (formula E, benchmarks/steptime_formula.py)
 PAPER_DT12 = 0.0285
 #: nodes per domain in the paper's step-time relation (formula E)
@@ -73,20 +75,26 @@ WALK_TOE_ROLL_MAX = 0.3
 
 PRESETS = ("paper", "walk")
 
+#: what each preset changes against the defaults, in one line (the CLI's --help prints these)
+PRESET_SUMMARY = {
+    "paper": f"Table II's domain durations fixed, min_duration 0, d_min {PAPER_D_MIN:g} m, the walking margins "
+             "(hip_speed_min, toe_roll_max, pitch_max) off; the seven Table II terrains only",
+    "walk": "torso pitch within +-0.15 rad (pitch_max); the margins it also sets, toe roll <= 0.3 s and "
+            "hip speed >= 0.3 m/s, are the defaults",
+}
+
 
 def paper_durations(name: str) -> tuple:
-    """Domain durations (s) of the Table II row ``name`` (a key of :data:`amber_opt.study.PAPER`)."""
-    from .study import PAPER
-    dt = PAPER[name][2]
+    """Domain durations (s) of the Table II row ``name`` (a key of :data:`amber_opt.paper.TABLE_II`)."""
+    dt = TABLE_II[name][2]
     dts = (PAPER_DT12, PAPER_DT12, dt[2], dt[3])
     return tuple(round(d * (k - 1), 6) for d, k in zip(dts, PAPER_NODES))
 
 
 def table2_name(terrain) -> str | None:
-    """The Table II row of ``terrain`` (its key in ``amber_opt.study.PAPER``), or None."""
-    from .study import PAPER
+    """The Table II row of ``terrain`` (its key in ``amber_opt.paper.TABLE_II``), or None."""
     from .terrain import parse_terrain
-    for name in PAPER:
+    for name in TABLE_II:
         if repr(parse_terrain(name)) == repr(terrain):
             return name
     return None

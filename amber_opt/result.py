@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -88,6 +89,8 @@ class GaitResult:
         meta["version"] = __version__
         arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
                   if trajectories else {})
+        if not path.parent.is_dir():
+            raise FileNotFoundError(f"path: directory {str(path.parent)!r} does not exist (saving {str(path)!r})")
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez(tmp, meta=meta_array(meta), **arrays)
         tmp.replace(path)
@@ -111,7 +114,7 @@ class GaitResult:
             if str(e).startswith(not_ours):
                 raise
             raise ValueError(not_ours + " (not an .npz archive of arrays)") from None
-        except (OSError, EOFError) as e:
+        except (OSError, EOFError, zipfile.BadZipFile) as e:
             raise ValueError(f"{not_ours} ({type(e).__name__}: {e})") from None
         if not isinstance(meta, dict) or "terrain" not in meta or "nodes" not in meta:
             raise ValueError(not_ours + " (its header lacks the terrain and nodes)")

@@ -1,146 +1,21 @@
-"""solve_gait: one IPOPT solve of the hybrid NLP, and its result.
-
-IPOPT defaults (each measured, see benchmarks/README.md): L-BFGS Hessian
-with 25 pairs (no second derivatives), MUMPS with the AMD ordering
-(``mumps_pivot_order=0``: less time per iteration than METIS, AMF, QAMD or
-MUMPS's automatic choice on this KKT system), at most 1500 iterations (a run
-past them ends as ``Maximum_Iterations_Exceeded``, a recorded failure; what
-the cap costs is in benchmarks/README.md), no licence banner (``sb``),
-adaptive barrier update, user scaling from
-:meth:`GaitNLP.scaling` (variables and rows divided by their typical sizes),
-``tol = 1e-3`` on IPOPT's scaled optimality error (FROST's default) with the
-absolute constraint violation held to ``constr_viol_tol = 1e-6`` (N m, m, m/s
-in the rows' own units), so a converged gait satisfies its dynamics to 1e-6.
-"""
+"""solve_gait: a periodic step solved from a seeded guess, its stages and its refinement, and
+the GaitResult built from the solution. The IPOPT adapter (options, callbacks, statuses) is
+:mod:`amber_opt.ipopt`."""
 from __future__ import annotations
-
-import time
-import traceback
 
 import numpy as np
 
 from .hermite_simpson import cost_of_transport
+from .ipopt import DEFAULT_IPOPT, STATUS_TEXT, run_ipopt  # noqa: F401  (public names of this module)
 from .machine import machine_id
 from .model import RobotModel
 from .nlp import GaitNLP
 from .result import GaitResult
 from .terrain import Flat, as_terrain, terrain_from_repr
+from .validation import check_number
 
 __all__ = ["solve_gait", "GaitResult", "build_result", "physical_cot", "DEFAULT_IPOPT", "STATUS_TEXT",
            "terrain_from_repr"]
-
-DEFAULT_IPOPT = dict(
-    hessian_approximation="limited-memory",
-    limited_memory_max_history=25,
-    mu_strategy="adaptive",
-    linear_solver="mumps",
-    mumps_pivot_order=0,
-    tol=1e-3,
-    constr_viol_tol=1e-6,
-    max_iter=1500,
-    max_wall_time=300.0,
-    print_level=0,
-    sb="yes",
-)
-
-STATUS_TEXT = {
-    0: "Solve_Succeeded", 1: "Solved_To_Acceptable_Level", 2: "Infeasible_Problem_Detected",
-    3: "Search_Direction_Becomes_Too_Small", 4: "Diverging_Iterates", 5: "User_Requested_Stop",
-    6: "Feasible_Point_Found", -1: "Maximum_Iterations_Exceeded", -2: "Restoration_Failed",
-    -3: "Error_In_Step_Computation", -4: "Maximum_CpuTime_Exceeded", -5: "Maximum_WallTime_Exceeded",
-    -10: "Not_Enough_Degrees_Of_Freedom", -11: "Invalid_Problem_Definition", -12: "Invalid_Option",
-    -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
-    -102: "Insufficient_Memory", -199: "Internal_Error",
-}
-
-
-class _Callbacks:
-    """cyipopt problem object around a GaitNLP: counts iterations, catches
-    exceptions (re-raised after the solve) and Ctrl-C (stops, returns the iterate)."""
-
-    def __init__(self, nlp: GaitNLP, progress=None):
-        self.nlp = nlp
-        self.iterations = 0
-        self.regularized = 0
-        self.restoration = 0
-        self.error = None
-        self.exc = None
-        self.interrupted = False
-        self.t_callbacks = 0.0
-        self.progress = progress
-        self.last = (float("nan"),) * 3
-
-    def _wrap(self, fun, x, fallback):
-        if self.exc is not None or self.interrupted:
-            return fallback
-        t = time.perf_counter()
-        try:
-            return fun(x)
-        except KeyboardInterrupt:
-            self.interrupted = True
-            return fallback
-        except Exception as e:  # surfaced after the solve
-            self.exc = e
-            self.error = traceback.format_exc()
-            return fallback
-        finally:
-            self.t_callbacks += time.perf_counter() - t
-
-    def objective(self, x):
-        return self._wrap(self.nlp.objective, x, 0.0)
-
-    def gradient(self, x):
-        return self._wrap(self.nlp.gradient, x, np.zeros(self.nlp.n))
-
-    def constraints(self, x):
-        return self._wrap(self.nlp.constraints, x, np.zeros(self.nlp.m))
-
-    def jacobian(self, x):
-        return self._wrap(self.nlp.jacobian, x, np.zeros(self.nlp.nnz))
-
-    def jacobianstructure(self):
-        return self.nlp.jacobianstructure()
-
-    def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
-                     regularization_size, alpha_du, alpha_pr, ls_trials):
-        self.iterations = iter_count
-        self.last = (float(inf_pr), float(inf_du), float(mu))
-        if regularization_size > 0:
-            self.regularized += 1
-        if alg_mod == 1:
-            self.restoration += 1
-        if self.progress is not None:
-            try:
-                self.progress(iter_count, obj_value, inf_pr, inf_du)
-            except KeyboardInterrupt:
-                self.interrupted = True
-        return not (self.interrupted or self.exc is not None)
-
-
-class _stdout_to_devnull:
-    """Silence file descriptor 1 (IPOPT's C++ output) for a moment; Python's own
-    stdout is flushed first. A no-op where descriptors cannot be duplicated."""
-
-    def __enter__(self):
-        import os
-        import sys
-        try:
-            sys.stdout.flush()
-            self._saved = os.dup(1)
-            self._null = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(self._null, 1)
-        except (OSError, ValueError, AttributeError):
-            self._saved = None
-        return self
-
-    def __exit__(self, *exc):
-        import os
-        if self._saved is not None:
-            os.dup2(self._saved, 1)
-            os.close(self._saved)
-            os.close(self._null)
-        return False
-
 
 def _check_guess(initial_guess, nlp):
     """x0 from ``initial_guess``: a GaitResult (at any node counts: resampled,
@@ -150,7 +25,14 @@ def _check_guess(initial_guess, nlp):
     if isinstance(initial_guess, GaitResult):
         from .nlp.guess import guess_from_gait
         return guess_from_gait(nlp, initial_guess)
-    x = np.asarray(initial_guess, float)
+    if isinstance(initial_guess, (str, bytes)) or hasattr(initial_guess, "__fspath__"):
+        raise TypeError(f"initial_guess: expected a GaitResult (GaitResult.load(path) reads a file) or a vector, "
+                        f"got the path {str(initial_guess)!r}")
+    try:
+        x = np.asarray(initial_guess, float)
+    except (TypeError, ValueError):
+        raise TypeError(f"initial_guess: expected a GaitResult or a vector of length {nlp.n}, "
+                        f"got {type(initial_guess).__name__}") from None
     if x.ndim != 1 or x.shape[0] != nlp.n:
         raise ValueError(f"initial_guess: expected a GaitResult or a vector of length {nlp.n}, got shape {x.shape}")
     return x
@@ -283,64 +165,21 @@ def _solve_single(terrain, seed, nodes, initial_guess, ipopt_options, robot, gue
                   settings) -> tuple[GaitResult, GaitNLP]:
     """One IPOPT solve of the NLP of ``settings`` on ``terrain``, unrefined (a
     preliminary stage hands its iterate on as it is): the result and its NLP."""
-    import cyipopt
-
     terrain = Flat() if terrain is None else terrain
     as_terrain(terrain)
-    if not isinstance(seed, (int, np.integer)):
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise TypeError(f"seed: expected an int, got {seed!r}")
+    check_number("seed", seed, lo=0, integer=True)
     nlp = GaitNLP(terrain, nodes=nodes, robot=robot, **settings)
     x0 = _check_guess(initial_guess, nlp)
     if x0 is None:
         x0 = nlp.random_guess(int(seed), kind=guess)
     else:
         x0 = np.clip(x0, nlp.lb, nlp.ub)
-    opts = dict(DEFAULT_IPOPT)
-    if ipopt_options:
-        if not isinstance(ipopt_options, dict):
-            raise TypeError(f"ipopt_options: expected a dict, got {ipopt_options!r}")
-        opts.update(ipopt_options)
-    cb = _Callbacks(nlp, progress)
-    prob = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=cb, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
-    if scaling:
-        so, xs, gs = nlp.scaling("basic" if scaling is True else scaling)
-        prob.set_problem_scaling(so, xs, gs)
-        opts.setdefault("nlp_scaling_method", "user-scaling")
-        if opts["nlp_scaling_method"] is None:
-            opts.pop("nlp_scaling_method")
-    for k, v in opts.items():
-        try:
-            with _stdout_to_devnull():   # IPOPT explains a rejected option on stdout; we say it once
-                prob.add_option(k, v)
-        except TypeError:
-            # IPOPT's real-valued options reject Python ints (e.g. tol=1): retry as float
-            try:
-                if isinstance(v, int) and not isinstance(v, bool):
-                    with _stdout_to_devnull():
-                        prob.add_option(k, float(v))
-                else:
-                    raise TypeError
-            except TypeError:
-                raise ValueError(f"ipopt_options: IPOPT rejected option {k}={v!r} (unknown name or wrong type; "
-                                 "see IPOPT's options reference)") from None
-    t0 = time.perf_counter()
-    x, info = prob.solve(x0)
-    elapsed = time.perf_counter() - t0
-    if cb.exc is not None:
-        raise RuntimeError(f"exception in an NLP callback during the solve:\n{cb.error}") from cb.exc
-    code = int(info["status"])
-    if code == -12 and str(opts.get("linear_solver", "")).startswith("ma"):
-        raise ValueError(f"ipopt_options: linear_solver={opts['linear_solver']!r} is not available in this "
-                         "Ipopt (HSL not installed); use 'mumps'")
-    status = STATUS_TEXT.get(code, info["status_msg"].decode() if isinstance(info["status_msg"], bytes) else str(info["status_msg"]))
-    if cb.interrupted:
-        status = "Interrupted"
-    stats = dict(regularized_iterations=cb.regularized, restoration_iterations=cb.restoration,
-                 callback_time=cb.t_callbacks, final_inf_pr=cb.last[0], final_inf_du=cb.last[1],
-                 final_mu=cb.last[2])
-    return build_result(nlp, x, success=(code == 0 and not cb.interrupted), status=status, status_code=code,
-                        iterations=cb.iterations, solve_time=elapsed, seed=int(seed) if initial_guess is None else None,
-                        ipopt_options=opts, stats=stats), nlp
+    run = run_ipopt(nlp, x0, ipopt_options, scaling=scaling, progress=progress)
+    return build_result(nlp, run.x, success=run.success, status=run.status, status_code=run.code,
+                        iterations=run.iterations, solve_time=run.time, seed=int(seed) if initial_guess is None else None,
+                        ipopt_options=run.options, stats=run.stats), nlp
 
 
 def physical_cot(nlp: GaitNLP, x) -> float:

@@ -391,6 +391,20 @@ def as_terrain(t) -> Terrain:
 
 
 def terrain_from_repr(text: str) -> Terrain:
-    """Recreate a terrain from its repr (results and sweep stores record it)."""
-    allowed = {k: v for k, v in globals().items() if isinstance(v, type)}
-    return as_terrain(eval(text, {"__builtins__": {}}, allowed))  # noqa: S307 (restricted names)
+    """Recreate a terrain from its repr (results and sweep stores record it), e.g.
+    ``"Ramp(0.1)"``, ``"Stairs(0.08, w=0.5, profile='literal')"``: a call of one of this
+    module's terrain classes with literal arguments, parsed (nothing is evaluated)."""
+    import ast
+    classes = {c.__name__: c for c in (Flat, Ramp, Stairs)}
+    try:
+        node = ast.parse(str(text).strip(), mode="eval").body
+        if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in classes):
+            raise ValueError
+        args = [ast.literal_eval(a) for a in node.args]
+        kwargs = {k.arg: ast.literal_eval(k.value) for k in node.keywords if k.arg is not None}
+        if len(kwargs) != len(node.keywords):
+            raise ValueError
+    except (SyntaxError, ValueError, TypeError):
+        raise ValueError(f"terrain: {text!r} is not a terrain's repr (expected e.g. Flat(), Ramp(0.1), "
+                         "Stairs(0.08, w=0.5))") from None
+    return as_terrain(classes[node.func.id](*args, **kwargs))

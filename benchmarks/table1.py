@@ -13,8 +13,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import header  # noqa: E402
 
-PAPER = dict(free_variables=2355, constraints=2721, equality=1927, inequality=794, domains=4,
-             nodes=[21, 21, 21, 5], density="0.4%")
+from amber_opt.paper import TABLE_I as PAPER  # noqa: E402
 
 
 def main():

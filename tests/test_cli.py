@@ -138,11 +138,36 @@ def test_table2_preset_and_simulate(tmp_path):
     (["check", "/no/such/gait.npz"], "gait"),
     (["table2", "--terrains", "moon"], "--terrains:"),
     (["frobnicate"], "invalid choice"),
+    (["solve", "--nodes", "99999,9,9,3"], "--nodes: at most"),
+    (["solve", "--out", "tests"], "--out: 'tests' is a directory"),
+    (["solve", "--ipopt", "max_iter=-5"], "--ipopt: max_iter: expected an integer >= 0"),
+    (["solve", "--max-iter", "-5"], "--max-iter"),
+    (["simulate", "/no/such/gait.npz"], "gait: no such file"),
+    (["simulate", "README.md", "--steps", "0"], "--steps"),
 ])
 def test_bad_input_exit_2(args, word):
     r = run(*args)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "Traceback" not in r.stderr and r.stderr.startswith("amber-opt: error:") and word in r.stderr
+
+
+def test_export_rate_beyond_the_cap_is_refused_at_once(gait_file, tmp_path):
+    r = run("export", str(gait_file), "--out", str(tmp_path / "g.csv"), "--rate", "1e9", timeout=60)
+    assert r.returncode == 2 and r.stderr.startswith("amber-opt: error: --rate:") and "Traceback" not in r.stderr
+
+
+def test_a_closed_pipe_ends_quietly(gait_file):
+    p = subprocess.run(f"{sys.executable} -m amber_opt.cli check {gait_file} | head -1", shell=True,
+                       capture_output=True, text=True, timeout=120)
+    assert p.stdout.count("\n") == 1 and "Traceback" not in p.stderr and "BrokenPipe" not in p.stderr, p.stderr
+
+
+def test_simulate_says_whether_a_gait_walks(gait_file):
+    pytest.importorskip("mujoco")
+    r = run("simulate", str(gait_file), "--steps", "2")
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr
+    line = r.stdout.strip().splitlines()[0]
+    assert line.startswith("walks: 2 of 2 steps" if r.returncode == 0 else "falls:"), r.stdout
 
 
 def test_bad_output_of_file_commands(gait_file, tmp_path):
@@ -155,7 +180,7 @@ def test_bad_output_of_file_commands(gait_file, tmp_path):
 
 def test_help_on_every_subcommand():
     from amber_opt.cli import build_parser
-    for cmd in ("solve", "sweep", "table2", "plot", "animate", "export", "check", "summary"):
+    for cmd in ("solve", "sweep", "table2", "plot", "animate", "export", "check", "simulate", "summary"):
         r = run(cmd, "--help")
         assert r.returncode == 0 and "example" in r.stdout, cmd
     # every option of every subcommand has help text

@@ -112,6 +112,10 @@ def test_callback_exception_surfaces():
     (dict(ipopt_options={"no_such_option": 1}), ValueError, "ipopt_options"),
     (dict(mu=0), ValueError, "mu"),
     (dict(seed="x"), TypeError, "seed"),
+    (dict(seed=-1), ValueError, "seed: expected an integer >= 0"),
+    (dict(nodes=(99999, 9, 9, 3)), ValueError, "nodes: at most"),
+    (dict(initial_guess="flat.npz"), TypeError, "initial_guess: .*GaitResult.load"),
+    (dict(ipopt_options={"max_iter": -5}), ValueError, "ipopt_options: max_iter"),
 ])
 def test_bad_input(kw, exc, word):
     args = dict(terrain=Flat(), nodes=TINY)
@@ -338,3 +342,14 @@ def test_refine_rounds(small_gait, monkeypatch):
         solve_gait(Flat(), nodes=SMALL, refine=-1)
     with pytest.raises(ValueError, match="refine_tol"):
         solve_gait(Flat(), nodes=SMALL, refine_tol=0.0)
+
+
+def test_gait_files_name_the_path_when_they_cannot_be_read_or_written(tmp_path, gait):
+    with pytest.raises(FileNotFoundError, match="directory .*/nonexistent.* does not exist"):
+        gait.save(tmp_path / "nonexistent" / "x.npz")
+    assert not list(tmp_path.rglob("*.tmp.npz"))
+    path = gait.save(tmp_path / "g.npz")
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+    with pytest.raises(ValueError, match="cut.npz.* is not a gait file written by amber_opt"):
+        GaitResult.load(cut)

@@ -9,7 +9,8 @@ import pytest
 from amber_opt import Flat, GaitResult, Ramp, sweep
 from amber_opt.machine import machine_id
 from amber_opt.result import read_meta
-from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, _solve_run, run_seed
+import faults
+from amber_opt.sweep import RECORD_FIELDS, StoreMismatch, run_seed, solve_run
 
 pytestmark = pytest.mark.slow
 
@@ -111,7 +112,8 @@ def test_store_with_other_parameters_is_refused(tmp_path):
 
 @pytest.mark.parametrize("kw,field", [(dict(n=0), "n"), (dict(seed=-1), "seed"), (dict(mu=-1), "mu"),
                                       (dict(nodes=(4, 5, 5, 3)), "nodes"), (dict(max_wall_time=0), "max_wall_time"),
-                                      (dict(executor="pool"), "executor")])
+                                      (dict(executor="pool"), "executor"), (dict(workers=0), "workers"),
+                                      (dict(ipopt_options={"max_iter": -5}), "max_iter")])
 def test_bad_arguments_name_the_field(tmp_path, kw, field):
     args = dict(n=1, store=tmp_path / "x", progress=False)
     args.update(kw)
@@ -119,26 +121,24 @@ def test_bad_arguments_name_the_field(tmp_path, kw, field):
         sweep(Flat(), **args)
 
 
-def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
-    # a Python error inside run 1 (fault injection) is recorded with its traceback;
-    # runs 0 and 2 are solved and stored as usual
-    monkeypatch.setenv("AMBER_OPT_TEST_RAISE_RUN", "1")
+def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path):
+    # a Python error inside run 1 (a run function that fails on purpose) is recorded with its
+    # traceback; runs 0 and 2 are solved and stored as usual
     with ThreadPoolExecutor(2) as ex:
-        r = sweep(Flat(), n=3, seed=0, store=tmp_path / "s", executor=ex, **FAST)
+        r = sweep(Flat(), n=3, seed=0, store=tmp_path / "s", executor=ex, run=faults.raise_on_1, **FAST)
     recs = {rec["index"]: rec for rec in r.records}
     assert recs[1]["status"] == "Python_Exception" and "fault injected" in recs[1]["error"]
     assert all(recs[i]["status"] != "Python_Exception" and recs[i]["iterations"] > 0 for i in (0, 2))
     assert len(list((tmp_path / "s").glob("run_*.npz"))) == 3
     # the worker entry point itself: a bad guess kind is an error, not an exception
     params = dict(terrain="Flat()", seed=0, nodes=list(TINY), guess="no-such-guess", settings={}, ipopt_options={})
-    i, g, err = _solve_run(params, 0)
+    i, g, err = solve_run(params, 0)
     assert g is None and "guess" in err
 
 
-def test_worker_crash_is_recorded(tmp_path, monkeypatch):
+def test_worker_crash_is_recorded(tmp_path):
     """A run that kills its worker process is recorded as Worker_Crashed; others finish."""
-    monkeypatch.setenv("AMBER_OPT_TEST_CRASH_RUN", "1")
-    r = sweep(Flat(), n=3, seed=0, store=tmp_path / "c", workers=2, **FAST)
+    r = sweep(Flat(), n=3, seed=0, store=tmp_path / "c", workers=2, run=faults.crash_on_1, **FAST)
     st = {rec["index"]: rec["status"] for rec in r.records}
     assert st[1] == "Worker_Crashed" and "died" in r.records[1]["error"]
     assert st[0] != "Worker_Crashed" and st[2] != "Worker_Crashed"
@@ -163,25 +163,13 @@ def test_histogram_writes_png(tmp_path):
     assert fig.axes and "converged" in fig.axes[0].get_title()
 
 
-def test_interrupted_runs_are_not_stored(tmp_path, monkeypatch):
+def test_interrupted_runs_are_not_stored(tmp_path):
     """A run that comes back Interrupted (Ctrl-C reached its worker) is not a result: it is not
     written, the sweep says how to resume, and the next call solves it."""
-    import sys
-    S = sys.modules["amber_opt.sweep"]  # the module (the package attribute is the function)
-    real = S._solve_run
-
-    def fake(params, i):
-        if i == 1:
-            j, g, err = real(params, i)
-            g.status = "Interrupted"
-            return j, g, err
-        return real(params, i)
-    monkeypatch.setattr(S, "_solve_run", fake)
     store = tmp_path / "int"
     with pytest.raises(KeyboardInterrupt, match="resume"):
-        sweep(Flat(), n=3, seed=0, store=store, executor=ThreadPoolExecutor(1), **FAST)
+        sweep(Flat(), n=3, seed=0, store=store, executor=ThreadPoolExecutor(1), run=faults.interrupted_1, **FAST)
     assert sorted(p.name for p in store.glob("run_*.npz")) == ["run_000000.npz", "run_000002.npz"]
-    monkeypatch.setattr(S, "_solve_run", real)
     r = sweep(Flat(), n=3, seed=0, store=store, executor=ThreadPoolExecutor(1), **FAST)
     assert r.solved_now == 1 and r.n == 3
 
@@ -315,3 +303,41 @@ def test_table2_row_without_a_gait_says_why():
     assert "none converged" in lines[2] and "| 0/4 | 0 | 0" in lines[2]
     plain = format_table2(dict(simulate=0, rows=[dict(base, converged=3, verified=0, walked=None)], trends=[]))
     assert "none verified" in plain and "| 3/4 | 0" in plain and "walked" not in plain
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc")
+def test_ctrl_c_stops_a_sweep_at_once_and_keeps_finished_runs(tmp_path):
+    """SIGINT (Ctrl-C) during amber-opt sweep: one line on stderr, exit 130 within 5 s, its workers
+    gone, and every run that had finished is in the store (a second call resumes)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    store = tmp_path / "runs"
+    args = [sys.executable, "-m", "amber_opt.cli", "sweep", "--terrain", "flat", "--n", "12", "--store", str(store),
+            "--nodes", "5,5,5,3", "--ipopt", "max_iter=200", "--set", "power_subintervals=2",
+            "dynamics_between_nodes=None", "hip_speed_min=None", "toe_roll_max=None", "--workers", "2", "--quiet"]
+    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list(store.glob("run_*.npz")) and p.poll() is None:
+            time.sleep(0.2)
+        assert p.poll() is None, ("the sweep ended before any run finished", p.communicate())
+        kids = _children(p.pid)
+        assert list(store.glob("run_*.npz")), "no run finished in 120 s"
+        t0 = time.time()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        took = time.time() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130 and took < 5.0, (p.returncode, took, err)
+    assert len(err.strip().splitlines()) == 1 and "interrupted" in err, err
+    time.sleep(1.0)
+    assert not [k for k in kids if os.path.exists(f"/proc/{k}") and
+                open(f"/proc/{k}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+    kept = sorted(store.glob("run_*.npz"))
+    for f in kept:
+        with np.load(f) as z:
+            assert read_meta(z)["sweep_record"]["index"] == int(f.stem.split("_")[1])

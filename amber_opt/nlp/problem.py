@@ -6,6 +6,7 @@ The problem only assembles; each piece of the paper lives in its own room:
 * :mod:`.schedule`: the contact modes of every node compiled from the
   contact sequence (Eqs. 13-15: modes by bounds, and which rows each
   transcription imposes);
+* :mod:`.assembly`: which blocks, in row order, and their rows stacked;
 * :mod:`.blocks`: one module per family of constraints (Eqs. 3, 4, 7-8,
   9-11, 13-16), each owning its pattern, bounds and scale;
 * :mod:`.cost`: the cost of transport (Eqs. 9-11);
@@ -18,29 +19,24 @@ import numpy as np
 from ..hybrid import ContactSequence, heel_toe_walking
 from ..model import RobotModel, load_amber3
 from ..terms import NodeTerms
-from ..terrain import as_terrain
 from ..hermite_simpson import between_points
-from .blocks import (Anchor, BetweenNodeCone, BetweenNodeDynamics, BetweenNodePower, BetweenNodeTorque,
-                     Collocation, VelocityDefect, ContactAcceleration, ContactDistance, ContactSlip, ContactVelocity,
-                     Dynamics, FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Transition)
+from ..terrain import as_terrain
+from .assembly import LIMIT_FRACTIONS, make_blocks, stack_rows  # noqa: F401  (LIMIT_FRACTIONS: public here)
+from .blocks import BetweenNodeDynamics, MidpointDistance, Transition
 from .cost import CostOfTransport, ImpactLoss, Smoothing
 from .evaluation import Evaluator, structural_masks
 from .layout import Layout
 from .schedule import compile_schedule, impulse_points
 from .settings import Settings
-from .variables import torque_bound, variable_bounds, variable_scale
+from .variables import variable_bounds, variable_scale
 
 
-#: fractions of every node interval where the torque bound and the friction cone are held
-#: between the nodes (with ``power_subintervals`` > 2): k / 8 but the midpoint. The
-#: quadratics of u and of the forces can overshoot between samples by their curvature
-#: times the squared spacing over 8; at quarters alone the forces left the cone by up to
-#: 9 N between them on (15, 15, 15, 5) nodes, against verify's 1 % of the weight.
-LIMIT_FRACTIONS = (0.125, 0.25, 0.375, 0.625, 0.75, 0.875)
+#: most collocation nodes per domain (the NLP's memory grows with them; 201 is ten times the paper's)
+MAX_NODES = 201
 
 
 def check_nodes(nodes, ndom):
-    """``nodes`` as a tuple of ``ndom`` odd integers >= 3, or an error naming ``nodes``."""
+    """``nodes`` as a tuple of ``ndom`` odd integers in [3, MAX_NODES], or an error naming ``nodes``."""
     try:
         nodes = tuple(int(k) for k in nodes)
     except Exception:
@@ -50,6 +46,8 @@ def check_nodes(nodes, ndom):
     for k in nodes:
         if k < 3 or k % 2 == 0:
             raise ValueError(f"nodes: every node count must be odd and >= 3, got {nodes!r}")
+        if k > MAX_NODES:
+            raise ValueError(f"nodes: at most {MAX_NODES} nodes per domain, got {nodes!r}")
     return nodes
 
 
@@ -121,7 +119,7 @@ class GaitNLP:
                                          L.domain_nodes, s.transcription)
         self.modes = self.schedule.modes
         self.masks = structural_masks(r, self.terms, self.t, self.nvec)
-        self.blocks = self._make_blocks()
+        self.blocks = make_blocks(L, r, s, self.masks, self.terrain, (self.t, self.nvec), self.seq, self.index1)
         mid = next((b for b in self.blocks if isinstance(b, MidpointDistance)), None)
         impacts = {b.n: b for b in self.blocks if isinstance(b, Transition) and b.impact}
         between = next((b for b in self.blocks if isinstance(b, BetweenNodeDynamics)), None)
@@ -135,22 +133,12 @@ class GaitNLP:
         self.lb, self.ub, self.umax, self.vmax, self.d_lower = vb.lb, vb.ub, vb.umax, vb.vmax, vb.d_lower
         self.smoothing = (Smoothing(L, s.smoothing, dict(u=float(np.max(self.umax)), lam=r.weight, a=s.accel_max),
                                     s.smoothing_fields) if s.smoothing > 0 else None)
-        rows, cols, cl, cu, self.row_offsets, off = [], [], [], [], {}, 0
-        for blk in self.blocks:
-            jr, jc = blk.pattern()
-            rows.append(np.asarray(jr) + off); cols.append(np.asarray(jc))
-            lo, hi = blk.bounds(self.schedule, s)
-            cl.append(lo); cu.append(hi)
-            self.row_offsets[blk.name] = (off, off + blk.rows)
-            off += blk.rows
-        self.m_all = off
-        self._rows_all = np.concatenate(rows).astype(np.int64)
-        self._cols_all = np.concatenate(cols).astype(np.int64)
-        self._cl_all, self._cu_all = np.concatenate(cl), np.concatenate(cu)
+        rows = stack_rows(self.blocks, self.schedule, s)
+        self.row_offsets, self.m_all = rows.offsets, rows.m_all
+        self._rows_all, self._cols_all, self._cl_all, self._cu_all = rows.rows, rows.cols, rows.cl, rows.cu
         # rows with no finite bound constrain nothing: every block keeps them (same
         # rows in every domain), but IPOPT is given only the bounded ones
-        self._keep = np.isfinite(self._cl_all) | np.isfinite(self._cu_all)
-        self._keep_nz = self._keep[self._rows_all]
+        self._keep, self._keep_nz = rows.keep, rows.keep[rows.rows]
         new_index = np.cumsum(self._keep) - 1
         self._rows = new_index[self._rows_all[self._keep_nz]]
         self._cols = self._cols_all[self._keep_nz]
@@ -158,47 +146,6 @@ class GaitNLP:
         self.m = int(self._keep.sum())
         self.nnz = len(self._rows)
         self._E = None
-
-    def _make_blocks(self):
-        """The constraint blocks in row order: the equations of Sec. III-IV."""
-        L, r, s, mk, ter = self.layout, self.robot, self.settings, self.masks, self.terrain
-        blocks = [Collocation(L)]                                              # Eq. 3
-        if s.velocity_defect_max is not None:                                    # Eq. 3 between nodes
-            blocks.append(VelocityDefect(L, s.velocity_defect_max))
-        blocks += [
-                   Dynamics(L, mk, self.t, self.nvec),                          # Eq. 4
-                  FrictionCone(L, s.mu),                                       # Eqs. 13-15
-                  ContactDistance(L, mk, ter),                                 # Eqs. 13-16
-                  ContactVelocity(L, mk, self.t, self.nvec),                   # Eqs. 13-15
-                  PowerSplit(L, r.actuated) if s.power == "split" else PowerSlack(L, r.actuated)]
-        if L.between_points:                                                     # Eqs. 9-11 between nodes
-            blocks.append(BetweenNodePower(L, r.actuated, between_points(s.power_subintervals)[0]))
-        if L.between_points:                                                     # bounds between nodes
-            blocks += [BetweenNodeTorque(L, torque_bound(r, s), LIMIT_FRACTIONS),
-                       BetweenNodeCone(L, s.mu, LIMIT_FRACTIONS)]
-        if s.dynamics_between_nodes is not None:                                 # Eq. 4 between nodes
-            blocks.append(BetweenNodeDynamics(L, mk, between_points(s.power_subintervals)[0],
-                                              s.dynamics_between_nodes))
-        if self.index1:                                                          # Eq. 4, contact rows
-            blocks.append(ContactAcceleration(L, mk, self.t, self.nvec))
-        if s.slip_band is not None:                                              # Eqs. 13-15, in position
-            blocks.append(ContactSlip(L, mk, self.t))
-
-        def fractions(k):  # k evenly spaced interior points of [0, 1]
-            return tuple((i + 1) / (k + 1) for i in range(k))
-        mid = None
-        if s.midpoint_clearance:                                                 # Eq. 16 between nodes
-            mid = MidpointDistance(L, mk, ter, fractions=fractions(s.samples_between_nodes(ter)))
-            blocks.append(mid)
-        if not ter.planar and s.sole_points > 0:                                 # Eq. 16 along soles
-            blocks.append(SoleClearance(L, mk, ter, r.feet, fractions=fractions(s.sole_points), mid=mid))
-        for n in range(len(self.seq)):                                           # Eqs. 7-8
-            periodic = self.seq.transitions[n].relabel
-            perm = r.relabel.q_perm if periodic else np.arange(r.nq)
-            blocks.append(Transition(L, n, self.seq.next_domain(n), perm, L.impulse_points[n], mk,
-                                       ter, self.t, self.nvec, periodic))
-        blocks.append(Anchor(L, r.contact_frames.index(s.anchor), mk))
-        return blocks
 
     # ----------------------------------------------------------- evaluation
     def _eval(self, x, deriv: bool):

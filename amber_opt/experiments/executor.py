@@ -1,0 +1,129 @@
+"""Running many independent runs: a local process pool, or any ``concurrent.futures.Executor``
+(Dask's ``Client.get_executor()``), with the run function handed in.
+
+``run_indices(run, params, todo, finish)`` calls ``run(params, i)`` for every ``i`` in ``todo``
+in worker processes and ``finish(i, result, error, status=None)`` in this process as each ends,
+where ``run`` returns ``(i, result, error)``. A run whose worker dies (a crash in compiled code,
+the OOM killer) is retried alone once; if it kills its worker again it is finished with status
+``Worker_Crashed`` and the others go on. On Ctrl-C the workers are terminated at once and
+``KeyboardInterrupt`` propagates: runs already finished were handed to ``finish``, the rest
+were not.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+
+CRASHED = "Worker_Crashed"
+
+
+def run_indices(run, params, todo, finish, executor=None, workers: int | None = None):
+    """Run ``run(params, i)`` for each ``i`` of ``todo`` (module docstring)."""
+    if executor is not None:
+        _run_on(executor, run, params, todo, finish)
+    else:
+        _run_local(run, params, todo, finish, workers or os.cpu_count() or 1)
+
+
+def _run_on(executor, run, params, todo, finish):
+    futs = {executor.submit(run, params, i): i for i in todo}
+    try:
+        for f in as_completed(futs):
+            i = futs[f]
+            try:
+                _, g, err = f.result()
+                finish(i, g, err)
+            except Exception as e:  # the worker died (Dask: KilledWorker) or the task could not run
+                finish(i, None, f"{type(e).__name__}: {e}", CRASHED)
+    except KeyboardInterrupt:
+        for f in futs:
+            f.cancel()
+        raise
+
+
+def _worker_init(parent: int, pids, period: float = 1.0):
+    """Pool worker initializer: say who this worker is (so that Ctrl-C can stop it), and end it
+    when its parent is gone (a run killed hard leaves no worker behind)."""
+    pids.put(os.getpid())
+
+    def watch():
+        while True:
+            time.sleep(period)
+            if os.getppid() != parent:
+                os._exit(0)
+    threading.Thread(target=watch, daemon=True, name="amber-opt-parent-watch").start()
+
+
+class _Pool:
+    """A process pool that knows its workers' process ids."""
+
+    def __init__(self, workers: int):
+        ctx = multiprocessing.get_context()
+        self.pids = ctx.SimpleQueue()
+        self.ex = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
+                                      initargs=(os.getpid(), self.pids))
+
+    def submit(self, *a):
+        return self.ex.submit(*a)
+
+    def stop(self, futs):
+        """Ctrl-C: cancel what has not started, terminate the workers (they may be deep in IPOPT)."""
+        for f in futs:
+            f.cancel()
+        while not self.pids.empty():
+            try:
+                os.kill(self.pids.get(), signal.SIGTERM)
+            except (ProcessLookupError, PermissionError):
+                pass
+        self.ex.shutdown(wait=True, cancel_futures=True)
+
+    def shutdown(self):
+        self.ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_local(run, params, todo, finish, workers):
+    """Process pool; a broken pool is rebuilt, the runs it was solving are retried alone."""
+    pending = list(todo)
+    suspects: list = []
+    while pending or suspects:
+        if suspects:  # one at a time, so a crash names its run
+            i = suspects.pop(0)
+            pool = _Pool(1)
+            fut = pool.submit(run, params, i)
+            try:
+                _, g, err = fut.result()
+                finish(i, g, err)
+            except BrokenProcessPool as e:
+                finish(i, None, f"the worker process died while solving this run ({e})", CRASHED)
+            except KeyboardInterrupt:
+                pool.stop([fut])
+                raise
+            pool.shutdown()
+            continue
+        pool = _Pool(min(workers, len(pending)))
+        futs = {pool.submit(run, params, i): i for i in pending}
+        pending = []
+        finished = set()
+        try:
+            for f in as_completed(futs):
+                i = futs[f]
+                try:
+                    _, g, err = f.result()
+                except BrokenProcessPool:
+                    break
+                finish(i, g, err)
+                finished.add(i)
+        except KeyboardInterrupt:
+            pool.stop(futs)
+            raise
+        pool.shutdown()
+        # the pool broke: the runs in flight (the first unfinished ones, in
+        # submission order) are suspects and run alone; the rest go back
+        unfinished = [i for i in futs.values() if i not in finished]
+        suspects.extend(unfinished[:workers])
+        pending = unfinished[workers:]

@@ -21,14 +21,13 @@ its Table II. Every choice, and where it comes from:
   0.05 s minima (the stairs' D3 of 0.076-0.114 s is above them anyway).
 * **d_min** = :data:`PAPER_D_MIN` = 1.1 m, fitted once on flat ground: the
   best COT of seeds 0-3 is 0.0947 there against the paper's 0.096 (0.0588 at
-  1.0 m, 0.1344 at 1.2 m; the curve is in benchmarks/README.md, "Table II
-  under the paper preset"), then held on every terrain.
+  1.0 m, 0.1344 at 1.2 m), then held on every terrain. The fit was made on
+  the node quadrature of Eq. 10 and waits to be made again on the cost of
+  the motion (``benchmarks/paper_preset.py fit``).
 * **hip_speed_min = None, toe_roll_max = None, pitch_max = None**: the
   paper's NLP has no margin on the hip's speed, no cap on the toe roll and
-  its own torso pitch rule (+-|alpha| on a ramp) (our defaults from versions
-  0.9.0 and 0.10.0, margins for walking the gait, are off, and the ``walk``
-  preset's torso margin with them; the fixed D2 of 0.54 s would conflict with
-  the cap).
+  its own torso pitch rule (+-|alpha| on a ramp), so our walking margins are
+  off (the fixed D2 of 0.54 s would conflict with the toe-roll cap anyway).
 * Everything else: our defaults (friction 0.6, torque 71.5 N m, index-1
   contact rows, ...).
 
@@ -40,22 +39,22 @@ issue), on any terrain, set explicitly so that the preset keeps meaning them
 whatever the defaults become. Not the paper's. Every choice:
 
 * **The toe roll lasts at most** :data:`WALK_TOE_ROLL_MAX` = 0.3 s
-  (``toe_roll_max``; the default from version 0.10.0, the preset's only
-  setting in 0.9.0, when it was written as ``max_durations`` of D2). The
-  COT-optimal ascents roll on the toe for 0.7-1.2 s, where the robot is an
+  (``toe_roll_max``, also the default). The COT-optimal ascents roll on the toe for 0.7-1.2 s, where the robot is an
   inverted pendulum on a point that no joint torque can push, and the hip
   slows to a stop or steps back in the plan itself; in simulation they stall
   there and fall back down the slope.
-* **The hip keeps moving forward**: ``hip_speed_min`` = 0.3 m/s (the default
-  from version 0.9.0), 0.5 on ramps rising ``ascent_angle`` = 0.05 rad or
-  more (``ascent_hip_speed_min``, the default from version 0.12.0, then
-  from 0.15 rad; Ramp(0.1) too from 0.13.0).
+* **The hip keeps moving forward**: ``hip_speed_min`` = 0.3 m/s (also the
+  default), 0.5 on ramps rising ``ascent_angle`` = 0.05 rad or more
+  (``ascent_hip_speed_min``, also the default): a backward push does not
+  stall the robot over its heel, and an ascent reaches each strike fast
+  enough to carry its weight over the front heel.
 * **The torso swings at most +-0.15 rad** (``pitch_max`` =
-  :data:`~amber_opt.nlp.settings.PITCH_MAX`, version 0.11.0, not a default):
+  :data:`~amber_opt.nlp.settings.PITCH_MAX`, not a default):
   on Ramp(+-0.2) the paper's rule gives +-0.2; more Ramp(0.2) gaits walk
   with it, fewer Ramp(-0.2) runs converge.
-* Everything else: our defaults. The figures (Ramp(0.2), Stairs(0.08), flat,
-  with and without the cap) are in benchmarks/README.md, "Gaits that walk".
+* Everything else: our defaults. The walking figures behind these margins
+  were measured on the node quadrature of Eq. 10 (git tag v0.13.0-results,
+  benchmarks/README.md, "Gaits that walk") and wait to be measured again.
 """
 from __future__ import annotations
 
@@ -70,7 +69,7 @@ PAPER_D_MIN = 1.1
 #: "fixed" (durations fixed) or "cap" (durations at most the paper's)
 PAPER_TIMING = "fixed"
 
-#: longest toe roll (s) of the "walk" preset (the default ``toe_roll_max`` from version 0.10.0)
+#: longest toe roll (s) of the "walk" preset (also the default ``toe_roll_max``)
 WALK_TOE_ROLL_MAX = 0.3
 
 PRESETS = ("paper", "walk")

@@ -20,7 +20,7 @@ def meta_array(meta: dict) -> np.ndarray:
 
 
 def read_meta(z) -> dict:
-    """The JSON header of an open .npz (UTF-8 bytes; files of 0.3.0 and before: a numpy string)."""
+    """The JSON header of an open .npz (UTF-8 bytes, or a numpy string in the oldest files)."""
     m = z["meta"]
     return json.loads(m.tobytes().decode("utf-8") if m.dtype == np.uint8 else str(m))
 

@@ -63,7 +63,7 @@ class Check:
 
     def __str__(self):
         mark = "ok  " if self.passed else "FAIL"
-        return f"{mark} {self.name:<22} {self.value:11.3e} (limit {self.limit:.1e}) {self.unit}"
+        return f"{mark} {self.name:<28} {self.value:11.3e} (limit {self.limit:.1e}) {self.unit}"
 
 
 @dataclass

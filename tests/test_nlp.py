@@ -435,7 +435,7 @@ def test_hip_speed_min_bounds_the_hip_speed_only():
     a value outside (-base_speed, base_speed) is refused, naming the field."""
     base = GaitNLP(Flat(), nodes=SMALL, hip_speed_min=None)
     m = GaitNLP(Flat(), nodes=SMALL, hip_speed_min=0.2)
-    default = GaitNLP(Flat(), nodes=SMALL)  # the margin is on by default (0.9.0): HIP_SPEED_MIN
+    default = GaitNLP(Flat(), nodes=SMALL)  # the margin is on by default: HIP_SPEED_MIN
     L = base.layout
     vx = L.idx(L.sl_v)[:, 0]
     assert np.all(m.lb[vx] == 0.2) and np.all(base.lb[vx] == -base.settings.base_speed)
@@ -497,7 +497,7 @@ def test_slip_band_jacobian_fd_and_bounds():
     g, c = nlp.layout.domain_nodes[1][2], 1
     row = nlp.constraints_all(x)[o0 + g * nlp.layout.nc + c]
     assert abs(row - (P[g, c] - P[nlp.layout.domain_nodes[1][0], c])) < 1e-12
-    assert "contact_slip" in GaitNLP(Flat(), nodes=SMALL).row_offsets          # the default (0.8.0)
+    assert "contact_slip" in GaitNLP(Flat(), nodes=SMALL).row_offsets          # the default
     assert "contact_slip" not in GaitNLP(Flat(), nodes=SMALL, slip_band=None).row_offsets
     for bad in (0.0, -1e-4, 0.02, True, "1e-4"):
         with pytest.raises(ValueError, match="slip_band"):

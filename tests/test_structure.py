@@ -9,11 +9,8 @@ from amber_opt import Flat, GaitNLP
 from amber_opt.hybrid import ContactSequence, Domain, Transition, forefoot_walking, heel_toe_walking
 from amber_opt.nlp.layout import Layout
 
-# Table I at the paper's nodes, per transcription (benchmarks/table1.py, results/table1.txt); a
-# change to these counts is a change of the NLP and must be deliberate (0.4.0: 5 clearance samples
-# between nodes instead of 3, 512 inequality rows more; 0.5.0, index1: no between-node rows for
-# points active at both nodes, 560 rows fewer; 0.8.0: ContactSlip, one row per node and contact point,
-# 112 of them bounded)
+# Table I at the paper's nodes, per transcription (benchmarks/table1.py); a change to these counts
+# is a change of the NLP and must be deliberate (and named in CHANGELOG.md)
 TABLE_I = {
     "index1": dict(variables=5203, free_variables=4737, constraints=7011, equality=3389, inequality=3622,
                    unbounded_rows=2066, nonzeros_free=94325),

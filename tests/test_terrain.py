@@ -99,7 +99,7 @@ def test_pitch_range_rule():
 def test_ascents_raise_the_hip_speed_margin():
     """ascent_hip_speed_min (0.5 m/s): on a ramp rising at least ascent_angle (0.05 rad) the hip-speed
     bound of every node is raised to it; descents, gentler ramps, flat ground and stairs keep
-    hip_speed_min; ascent_angle moves the threshold (0.15: version 0.12.0's, Ramp(0.2) only);
+    hip_speed_min; ascent_angle moves the threshold (at 0.15, Ramp(0.2) only);
     hip_speed_min=None (the paper's NLP) and ascent_hip_speed_min=None turn it off; a larger
     hip_speed_min wins; bad values are refused by name."""
     from amber_opt.nlp.settings import ASCENT_ANGLE, ASCENT_HIP_SPEED_MIN, HIP_SPEED_MIN

@@ -60,10 +60,12 @@ def _worker_init(parent: int, pids, period: float = 1.0):
 
 
 class _Pool:
-    """A process pool that knows its workers' process ids."""
+    """A process pool that knows its workers: the process ids they report, and every child
+    process started since the pool was made (a worker still starting has reported nothing)."""
 
     def __init__(self, workers: int):
         ctx = multiprocessing.get_context()
+        self._before = {p.pid for p in multiprocessing.active_children()}
         self.pids = ctx.SimpleQueue()
         self.ex = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
                                       initargs=(os.getpid(), self.pids))
@@ -71,16 +73,31 @@ class _Pool:
     def submit(self, *a):
         return self.ex.submit(*a)
 
-    def stop(self, futs):
-        """Ctrl-C: cancel what has not started, terminate the workers (they may be deep in IPOPT)."""
-        for f in futs:
-            f.cancel()
+    def _workers(self):
+        pids = set()
         while not self.pids.empty():
-            try:
-                os.kill(self.pids.get(), signal.SIGTERM)
-            except (ProcessLookupError, PermissionError):
-                pass
-        self.ex.shutdown(wait=True, cancel_futures=True)
+            pids.add(self.pids.get())
+        return [p for p in multiprocessing.active_children() if p.pid not in self._before], pids
+
+    def stop(self):
+        """Ctrl-C: end the workers now (they may be deep in IPOPT, where only a signal reaches
+        them): SIGTERM, then SIGKILL after half a second. The pool then fails every future it
+        holds (BrokenProcessPool); none is cancelled first, since the pool's manager thread
+        cannot fail a cancelled future (it raises InvalidStateError on Python 3.11)."""
+        procs, pids = self._workers()
+        pids |= {p.pid for p in procs}
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            for pid in pids:
+                try:
+                    os.kill(pid, sig)
+                except (ProcessLookupError, PermissionError):
+                    pass
+            deadline = time.time() + 0.5
+            for p in procs:
+                p.join(max(0.0, deadline - time.time()))
+            if not any(p.is_alive() for p in procs):
+                break
+        self.ex.shutdown(wait=False)
 
     def shutdown(self):
         self.ex.shutdown(wait=True, cancel_futures=True)
@@ -94,22 +111,24 @@ def _run_local(run, params, todo, finish, workers):
         if suspects:  # one at a time, so a crash names its run
             i = suspects.pop(0)
             pool = _Pool(1)
-            fut = pool.submit(run, params, i)
             try:
+                fut = pool.submit(run, params, i)
                 _, g, err = fut.result()
                 finish(i, g, err)
             except BrokenProcessPool as e:
                 finish(i, None, f"the worker process died while solving this run ({e})", CRASHED)
             except KeyboardInterrupt:
-                pool.stop([fut])
+                pool.stop()
                 raise
             pool.shutdown()
             continue
         pool = _Pool(min(workers, len(pending)))
-        futs = {pool.submit(run, params, i): i for i in pending}
-        pending = []
+        futs: dict = {}
         finished = set()
         try:
+            for i in pending:
+                futs[pool.submit(run, params, i)] = i
+            pending = []
             for f in as_completed(futs):
                 i = futs[f]
                 try:
@@ -119,7 +138,7 @@ def _run_local(run, params, todo, finish, workers):
                 finish(i, g, err)
                 finished.add(i)
         except KeyboardInterrupt:
-            pool.stop(futs)
+            pool.stop()
             raise
         pool.shutdown()
         # the pool broke: the runs in flight (the first unfinished ones, in

@@ -22,8 +22,10 @@ PITCH_MAX = 0.15
 #: applies (``ascent_angle``, rad)
 ASCENT_HIP_SPEED_MIN = 0.5
 ASCENT_ANGLE = 0.05
-#: sub-intervals of the cost's quadrature per node interval (``power_subintervals``)
+#: sub-intervals of the cost's quadrature per node interval (``power_subintervals``), and on
+#: stairs: a descent's small energy lets the quadrature's error reach 10 % of it at 4
 POWER_SUBINTERVALS = 4
+POWER_SUBINTERVALS_STAIRS = 8
 #: band (N m) of Eq. 4 at the between-node quadrature points (``dynamics_between_nodes``)
 DYNAMICS_BETWEEN_NODES = 1.5
 
@@ -83,9 +85,10 @@ class Settings:
         Contact point at x = 0 at the first node.
     power : {"split", "abs"}
         How |u_i v_i| of Eq. 9 enters (a slack split, or one slack).
-    power_subintervals : int
+    power_subintervals : int or None
         The cost's quadrature: composite Simpson on this many sub-intervals of every node
         interval, the power between the nodes on the motion; 2 is Eq. 10 on the nodes.
+        None: 8 on stairs, 4 elsewhere (:meth:`for_terrain`).
     velocity_defect_max : float or None
         Bound on the gap between the interpolant's two velocities (m/s, rad/s).
     dynamics_between_nodes : float or None
@@ -140,7 +143,7 @@ class Settings:
     travel_max: float = 3.0
     anchor: str = "l_toe"
     power: str = "split"
-    power_subintervals: int = POWER_SUBINTERVALS
+    power_subintervals: int | None = None
     velocity_defect_max: float | None = None
     dynamics_between_nodes: float | None = DYNAMICS_BETWEEN_NODES
     smoothing: float = 0.0
@@ -176,12 +179,13 @@ class Settings:
         ch("transcription", self.transcription, TRANSCRIPTIONS)
         ch("unbounded_velocity", self.unbounded_velocity, ("drop", "bounded"))
         ch("power", self.power, ("split", "abs"))
-        num("power_subintervals", self.power_subintervals, lo=2, hi=32, integer=True)
-        if self.power_subintervals % 2:
+        num("power_subintervals", self.power_subintervals, lo=2, hi=32, integer=True, allow_none=True)
+        if self.power_subintervals is not None and self.power_subintervals % 2:
             raise ValueError(f"power_subintervals: expected an even number in 2..32, got {self.power_subintervals!r}")
         num("velocity_defect_max", self.velocity_defect_max, lo=0, allow_none=True, unit="m/s, rad/s")
         num("dynamics_between_nodes", self.dynamics_between_nodes, lo=0, allow_none=True, unit="N m")
-        if self.dynamics_between_nodes is not None and self.power_subintervals < 4:
+        if (self.dynamics_between_nodes is not None and self.power_subintervals is not None
+                and self.power_subintervals < 4):
             raise ValueError("dynamics_between_nodes: needs between-node points, power_subintervals >= 4 "
                              f"(got {self.power_subintervals}); the paper's NLP at the nodes only is "
                              "power_subintervals=2 with dynamics_between_nodes=None")
@@ -246,7 +250,9 @@ class Settings:
           (``Terrain.default_pitch_range``), narrowed to ``+-pitch_max``;
         * ``hip_speed_min`` raised to ``ascent_hip_speed_min`` on a ramp rising
           ``ascent_angle`` or more;
-        * ``midpoint_samples`` None: :meth:`samples_between_nodes`.
+        * ``midpoint_samples`` None: :meth:`samples_between_nodes`;
+        * ``power_subintervals`` None: 8 on a staircase (``step_height != 0``, its planar
+          stand-in included), 4 elsewhere.
 
         What :class:`~amber_opt.nlp.GaitNLP` solves and a sweep store records."""
         out = dataclasses.replace(self)
@@ -261,6 +267,8 @@ class Settings:
                 and float(terrain.angle) >= float(out.ascent_angle)):
             out.hip_speed_min = max(float(out.hip_speed_min), float(out.ascent_hip_speed_min))
         out.midpoint_samples = self.samples_between_nodes(terrain)
+        if out.power_subintervals is None:
+            out.power_subintervals = POWER_SUBINTERVALS_STAIRS if terrain.step_height != 0 else POWER_SUBINTERVALS
         return out
 
     def samples_between_nodes(self, terrain) -> int:

@@ -67,11 +67,11 @@ class OutputController:
     the Table II runs (20 steps each): w_ff 0.1 walks all
     three; 0.03 and 1e-3 walk flat only (the computed forces ask more
     friction than the slope gives), 0.3 falls on the ramps after 5-9 steps.
-    Gains kp 200, kd 30 (version 0.9.0; 150 and 25 before, the same damping
-    ratio, about 1.1): on the 20 flat gaits of seeds 0-19 with the plan's hip
+    Gains kp 200, kd 30 (damping ratio about 1.1): on the 20 flat gaits of seeds 0-19 with the plan's hip
     speed margin, 19 survive pushes of +-5 N s and torso mass +-10 % against
     15 with kp 150; kp 250 did as well there but lost a steep-descent gait
-    that kp 150 and 200 walk (benchmarks/README.md, "Gaits that walk").
+    that kp 150 and 200 walk (measured on gaits of the node quadrature, git tag
+    v0.13.0-results, benchmarks/README.md, "Gaits that walk").
     """
 
     kp: float = 200.0

@@ -1,6 +1,7 @@
 """Structure that must not drift: Table I sizes, the layout's order, sequence
 validation, and the hybrid system a result carries."""
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -107,3 +108,49 @@ def test_trends_hold_and_fail_on_their_own_figures():
     assert got["ascent costs more than descent, |alpha| = 0.2"] and got["stairs cost the most"]
     assert got["D4 lengthens on the steepest ramps"]
     assert trends([dict(terrain="flat", cot_min=0.1, durations=[1, 1, 1, 1])]) == []
+
+
+# the layers of docs/nlp.md, bottom first: a module imports only from its own layer or below
+LAYERS = [
+    {"paper", "validation", "terrain", "hybrid", "hermite_simpson", "_version", "machine"},
+    {"model", "amber3", "terms", "batch"},
+    {"nlp"},
+    {"ipopt", "result", "motion", "verify", "solve", "presets"},
+    {"sim", "plots", "export"},
+    {"experiments", "sweep", "study"},
+    {"cli", "__init__", "__main__"},
+]
+#: the one documented exception: GaitResult.plot / .export import their layer when called
+UPWARD_ALLOWED = {("result", "plots"), ("result", "export")}
+
+
+def _layer(module: str) -> int:
+    top = module.split(".")[0]
+    for k, names in enumerate(LAYERS):
+        if top in names:
+            return k
+    raise AssertionError(f"module {module!r} is in no layer of LAYERS (docs/nlp.md)")
+
+
+def test_imports_run_one_way():
+    """Every import inside amber_opt (module level or in a function) goes to its own layer or
+    one below (docs/nlp.md, "Layers"), but the documented conveniences."""
+    import ast
+    root = Path(__file__).resolve().parents[1] / "amber_opt"
+    upward = []
+    for f in sorted(root.rglob("*.py")):
+        parts = list(f.relative_to(root).with_suffix("").parts)
+        me, pkg = ".".join(parts), parts[:-1]
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 0:
+                base = pkg[:len(pkg) - (node.level - 1)]
+                targets = (["/".join(base + [node.module])] if node.module
+                           else ["/".join(base + [a.name]) for a in node.names])
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("amber_opt."):
+                targets = [node.module[len("amber_opt."):]]
+            else:
+                continue
+            for t in (t.replace("/", ".") for t in targets if t):
+                if _layer(t) > _layer(me) and (me.split(".")[0], t.split(".")[0]) not in UPWARD_ALLOWED:
+                    upward.append(f"{me} -> {t} (line {node.lineno})")
+    assert not upward, upward

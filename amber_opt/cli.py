@@ -512,5 +512,18 @@ def main(argv=None) -> int:
         return 130
 
 
+def run() -> None:
+    """The ``amber-opt`` command: :func:`main`, then exit with its code. After Ctrl-C (130) it
+    leaves at once, without the interpreter's exit handlers, which wait for a process pool's
+    threads; every finished result is already on disk (run files are written atomically)."""
+    code = main()
+    if code == 130:
+        import os
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -46,10 +46,9 @@ def _run_on(executor, run, params, todo, finish):
         raise
 
 
-def _worker_init(parent: int, pids, period: float = 1.0):
-    """Pool worker initializer: say who this worker is (so that Ctrl-C can stop it), and end it
-    when its parent is gone (a run killed hard leaves no worker behind)."""
-    pids.put(os.getpid())
+def _worker_init(parent: int, period: float = 1.0):
+    """Pool worker initializer: end this worker when its parent is gone (a run killed hard
+    leaves no worker behind)."""
 
     def watch():
         while True:
@@ -60,36 +59,27 @@ def _worker_init(parent: int, pids, period: float = 1.0):
 
 
 class _Pool:
-    """A process pool that knows its workers: the process ids they report, and every child
-    process started since the pool was made (a worker still starting has reported nothing)."""
+    """A process pool that knows its workers: the child processes started since it was made
+    (``multiprocessing.active_children``; a worker still starting up is one of them)."""
 
     def __init__(self, workers: int):
-        ctx = multiprocessing.get_context()
         self._before = {p.pid for p in multiprocessing.active_children()}
-        self.pids = ctx.SimpleQueue()
-        self.ex = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
-                                      initargs=(os.getpid(), self.pids))
+        self.ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(), initializer=_worker_init,
+                                      initargs=(os.getpid(),))
 
     def submit(self, *a):
         return self.ex.submit(*a)
-
-    def _workers(self):
-        pids = set()
-        while not self.pids.empty():
-            pids.add(self.pids.get())
-        return [p for p in multiprocessing.active_children() if p.pid not in self._before], pids
 
     def stop(self):
         """Ctrl-C: end the workers now (they may be deep in IPOPT, where only a signal reaches
         them): SIGTERM, then SIGKILL after half a second. The pool then fails every future it
         holds (BrokenProcessPool); none is cancelled first, since the pool's manager thread
         cannot fail a cancelled future (it raises InvalidStateError on Python 3.11)."""
-        procs, pids = self._workers()
-        pids |= {p.pid for p in procs}
+        procs = [p for p in multiprocessing.active_children() if p.pid not in self._before]
         for sig in (signal.SIGTERM, signal.SIGKILL):
-            for pid in pids:
+            for p in procs:
                 try:
-                    os.kill(pid, sig)
+                    os.kill(p.pid, sig)
                 except (ProcessLookupError, PermissionError):
                     pass
             deadline = time.time() + 0.5

@@ -317,7 +317,10 @@ def test_ctrl_c_stops_a_sweep_at_once_and_keeps_finished_runs(tmp_path):
     args = [sys.executable, "-m", "amber_opt.cli", "sweep", "--terrain", "flat", "--n", "12", "--store", str(store),
             "--nodes", "5,5,5,3", "--ipopt", "max_iter=200", "--set", "power_subintervals=2",
             "dynamics_between_nodes=None", "hip_speed_min=None", "toe_roll_max=None", "--workers", "2", "--quiet"]
-    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a shell without job control starts background commands with SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler: give the child the terminal's default, as Ctrl-C finds it
+    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.time() + 120
         while time.time() < deadline and not list(store.glob("run_*.npz")) and p.poll() is None:

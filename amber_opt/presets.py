@@ -22,7 +22,7 @@ its Table II. Every choice, and where it comes from:
 * **d_min** = :data:`PAPER_D_MIN` = 1.1 m, fitted once on flat ground: the
   best COT of seeds 0-3 is 0.0947 there against the paper's 0.096 (0.0588 at
   1.0 m, 0.1344 at 1.2 m), then held on every terrain. On the cost of the
-  motion it still fits: seeds 0 and 1 give 0.0962 and 0.0958 at 1.1 m
+  motion it still fits: seeds 0 and 1 move at COT 0.0971 and 0.0975 at 1.1 m
   (``benchmarks/paper_preset.py fit``, benchmarks/README.md).
 * **hip_speed_min = None, toe_roll_max = None, pitch_max = None**: the
   paper's NLP has no margin on the hip's speed, no cap on the toe roll and

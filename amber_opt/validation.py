@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def _interval(lo, hi, lo_open, hi_open) -> str:
     if lo is None and hi is None:
@@ -28,9 +30,10 @@ def check_number(name: str, value, *, lo=None, hi=None, lo_open: bool = False, h
     kind = what or ("an integer" if integer else "a number")
     expected = (kind + _interval(lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
                 + (" or None" if allow_none else ""))
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) or _is_numpy_number(value)
+    ok = (isinstance(value, (int, float, np.integer, np.floating))
+          and not isinstance(value, (bool, np.bool_)))
     if ok and integer:
-        ok = float(value) == int(value) and not isinstance(value, (float, getattr(_np(), "floating", float)))
+        ok = isinstance(value, (int, np.integer))
     if ok:
         v = float(value)
         ok = (math.isfinite(v) and (lo is None or (v > lo if lo_open else v >= lo))
@@ -51,19 +54,3 @@ def check_bool(name: str, value) -> bool:
     if not isinstance(value, bool):
         raise ValueError(f"{name}: expected True or False, got {value!r}")
     return value
-
-
-def _np():
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover
-        return None
-    return np
-
-
-def _is_numpy_number(value) -> bool:
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover
-        return False
-    return isinstance(value, (np.integer, np.floating)) and not isinstance(value, np.bool_)

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .machine import solve_threads
 from .validation import check_number
 
 if TYPE_CHECKING:  # annotations only: the adapter does not import the NLP
@@ -210,9 +211,10 @@ def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress
         if opts["nlp_scaling_method"] is None:
             opts.pop("nlp_scaling_method")
     _add_options(prob, opts)
-    t0 = time.perf_counter()
-    x, info = prob.solve(x0)
-    elapsed = time.perf_counter() - t0
+    with solve_threads() as threads:
+        t0 = time.perf_counter()
+        x, info = prob.solve(x0)
+        elapsed = time.perf_counter() - t0
     if cb.exc is not None:
         raise RuntimeError(f"exception in an NLP callback during the solve:\n{cb.error}") from cb.exc
     code = int(info["status"])
@@ -225,6 +227,6 @@ def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress
         status = "Interrupted"
     stats = dict(regularized_iterations=cb.regularized, restoration_iterations=cb.restoration,
                  callback_time=cb.t_callbacks, final_inf_pr=cb.last[0], final_inf_du=cb.last[1],
-                 final_mu=cb.last[2])
+                 final_mu=cb.last[2], threads=threads)
     return IpoptRun(x=np.asarray(x, float), code=code, status=status, success=(code == 0 and not cb.interrupted),
                     iterations=cb.iterations, time=elapsed, options=opts, stats=stats)

@@ -7,12 +7,25 @@ extension at load time, and a different rounding early in a long solve can
 end at a different local optimum. So every solve records ``machine_id()`` in
 ``GaitResult.stats["machine"]`` and every sweep record carries it, and a
 result can be compared with the machine it came from.
+
+The thread counts are fixed, not inherited: :func:`solve_threads` limits every
+BLAS and OpenMP library loaded in the process to :data:`SOLVE_THREADS` while
+IPOPT runs, whatever ``OPENBLAS_NUM_THREADS`` or ``OMP_NUM_THREADS`` say, so
+that a seed takes the same path from the CLI, the API and a sweep worker. The
+counts in force are recorded in ``GaitResult.stats["threads"]``.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import platform
+
+#: threads each BLAS / OpenMP library may use during a solve. One: the MUMPS
+#: that the cyipopt wheel ships uses a single-threaded OpenBLAS anyway, the
+#: NLP's dense blocks are too small for numpy's threads to pay, and a sweep
+#: runs one solve per core.
+SOLVE_THREADS = 1
 
 #: vector extensions, widest first; the first the CPU has is reported
 _SIMD = ("avx512f", "avx2", "avx", "sse4_2", "neon", "asimd")
@@ -38,3 +51,14 @@ def machine_id() -> str:
     if os.environ.get("OPENBLAS_CORETYPE"):
         out += f", OPENBLAS_CORETYPE={os.environ['OPENBLAS_CORETYPE']}"
     return out
+
+
+@contextlib.contextmanager
+def solve_threads(n: int | None = None):
+    """Limit every BLAS and OpenMP library loaded in this process to ``n`` threads
+    (default :data:`SOLVE_THREADS`) inside the block, and restore them after.
+    Yields ``{"<library> <version>": threads}`` as set (the record of a solve)."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+    n = SOLVE_THREADS if n is None else int(n)
+    with threadpool_limits(limits=n):
+        yield {f"{i['prefix']} {i.get('version') or ''}".strip(): int(i["num_threads"]) for i in threadpool_info()}

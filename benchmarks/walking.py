@@ -11,7 +11,7 @@ arguments; with --robust also pushes of +-5 N s
 and torso mass +-10 %, 10 steps each). The solved gaits are cached in --cache
 (default /tmp/amber_opt_walking/<tag>, outside the repository) so a second
 pass only simulates. One JSON line per seed in results/walking_<tag>.jsonl:
-seed, status, cot, durations, max |u| per joint, and the walk report (walks,
+seed, status, cot, cot_motion, verified, durations, max |u| per joint, and the walk report (walks,
 steps, reason, share of time at the torque limit, trials).
 """
 from __future__ import annotations
@@ -46,6 +46,10 @@ def run_one(seed, terrain, settings, steps, robust, cache, preset=None, controll
                solve_time=float(g.solve_time), durations=[float(d) for d in g.durations],
                umax=np.abs(g.u).max(axis=0).round(2).tolist())
     if g.success:
+        from amber_opt import verify
+        rep = verify(g)
+        row.update(cot_motion=float(g.cot_variants["motion"]), verified=bool(rep.ok),
+                   verify_failed=[c.name for c in rep.checks if not c.passed])
         t0 = time.time()
         from amber_opt.sim import OutputController
         rep = walk_test(g, steps=steps, robust=robust,
@@ -97,8 +101,9 @@ def main(argv=None):
     print(f"\nconverged {len(ok)}/{len(rows)}; walk {a.steps} steps: {sum(r['walks'] for r in ok)}/{len(ok)}"
           + (f"; robust: {sum(bool(r['robust']) for r in ok)}/{len(ok)}" if a.robust else ""))
     if ok:
-        c = np.array([r["cot"] for r in ok])
-        print(f"COT min {c.min():.4f} / median {np.median(c):.4f} / max {c.max():.4f}")
+        c = np.array([r["cot_motion"] for r in ok])
+        print(f"verified {sum(r['verified'] for r in ok)}/{len(ok)}; "
+              f"COT of the motion min {c.min():.4f} / median {np.median(c):.4f} / max {c.max():.4f}")
         from collections import Counter
         print("why they stopped:", dict(Counter(r["sim_reason"].split(" (")[0] for r in ok if not r["walks"])))
 

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 import traceback
 from concurrent.futures import Executor
@@ -61,9 +60,7 @@ def solve_run(params: dict, i: int):
     """One run of a sweep, in its worker: build the NLP here, solve run ``i`` from its seed,
     verify it (and walk it, with ``simulate``); ``(i, GaitResult, None)``, or ``(i, None,
     traceback)`` when it raised (a failed run; the sweep goes on)."""
-    for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(k, "1")
-    from ..solve import solve_gait
+    from ..solve import solve_gait  # its threads are the solve's (amber_opt.machine.solve_threads)
     try:
         robot = None
         if params.get("robot"):

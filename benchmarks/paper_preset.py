@@ -67,14 +67,14 @@ def report(rows):
     from amber_opt.study import PAPER
     fit = [r for r in rows if r["mode"] == "fit"]
     if fit:
-        print("d_min fit, flat ground, Table II durations (best / median COT of verified runs; converged, verified):")
+        print("d_min fit, flat ground, Table II durations (best / median COT of the motion of verified runs; converged, verified):")
         for timing, extra in sorted({(r["timing"], r.get("extra", "{}")) for r in fit}):
             print(f"  timing {timing}, over the preset: {extra}")
             for d in sorted({r["d_min"] for r in fit if (r["timing"], r.get("extra", "{}")) == (timing, extra)}):
                 rs = [r for r in fit if (r["timing"], r.get("extra", "{}"), r["d_min"]) == (timing, extra, d)]
                 ok = [r for r in rs if r["success"]]
                 ver = [r for r in ok if r["verified"]]
-                c = [r["cot"] for r in ver]
+                c = [r["cot_variants"].get("motion", r["cot"]) for r in ver]   # the COT of the motion
                 b = min(ver, key=lambda r: r["cot"]) if ver else None
                 print(f"  {timing:<5} d_min {d:4.2f}: best {min(c) if c else float('nan'):.4f}, median "
                       f"{np.median(c) if c else float('nan'):.4f}; converged {len(ok)}/{len(rs)}, verified "
@@ -98,8 +98,8 @@ def report(rows):
                 b = min(ver, key=lambda r: r["cot_variants"]["with_impact_losses"] if impacts else r["cot"]) \
                     if ver else None
                 cv = (b or {}).get("cot_variants") or {}
-                alt = (f"; positive work {cv['positive_work']:.4f}, with impact losses {cv['with_impact_losses']:.4f}"
-                       if cv else "")
+                alt = (f"; of the motion {cv.get('motion', float('nan')):.4f}; positive work {cv['positive_work']:.4f}, "
+                       f"with impact losses {cv['with_impact_losses']:.4f}" if cv else "")
                 print(f"    {name:<16} COT {b['cot'] if b else float('nan'):.4f} (paper {PAPER[name][0]:.3f}){alt}; "
                       f"step time {b['step_time'] if b else float('nan'):.3f} s (paper {PAPER[name][1]:.2f}); "
                       f"converged {len(ok)}/{len(rs)}, verified {len(ver)}")

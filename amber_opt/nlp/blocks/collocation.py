@@ -132,7 +132,7 @@ class VelocityDefect(Block):
         return np.full(self.rows, 0.1)
 
     def _parts(self, E):
-        t, L = self.trip, self.L
+        t = self.trip
         h = E.x[self.dt_cols][:, None]
         A = [E.a[t[:, j]] for j in range(3)]
         return h, A

@@ -47,10 +47,10 @@ def run_one(seed, terrain, settings, steps, robust, cache, preset=None, controll
                umax=np.abs(g.u).max(axis=0).round(2).tolist())
     if g.success:
         from amber_opt import verify
-        rep = verify(g)
-        row.update(cot_motion=float(g.cot_variants["motion"]), verified=bool(rep.ok),
-                   verify_failed=[c.name for c in rep.checks if not c.passed],
-                   checks={c.name: float(c.value) for c in rep.checks})
+        checked = verify(g)
+        row.update(cot_motion=float(g.cot_variants["motion"]), verified=bool(checked.ok),
+                   verify_failed=[c.name for c in checked.checks if not c.passed],
+                   checks={c.name: float(c.value) for c in checked.checks})
         t0 = time.time()
         from amber_opt.sim import OutputController
         rep = walk_test(g, steps=steps, robust=robust,

@@ -39,8 +39,8 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    refined=None, machine=None, threads=None, cot_motion=math.nan, residual=math.nan, energy_balance=math.nan,
-                    **walk)
+                    refined=None, machine=None, threads=None, cot_motion=math.nan, residual=math.nan,
+                    energy_balance=math.nan, **walk)
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
     if w is not None:

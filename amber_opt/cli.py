@@ -153,7 +153,7 @@ def _solve(args) -> int:
         ipopt["max_iter"] = args.max_iter
     gait = solve_gait(terrain, seed=args.seed, nodes=nodes, ipopt_options=ipopt,
                       progress=None if args.quiet else progress, initial_guess=init, robot=robot,
-                      preset=args.preset, **parse_kv(args.set, "--set"))
+                      preset=args.preset, **_settings(args))
     if not args.quiet:
         sys.stderr.write("\n")
     path = gait.save(out)
@@ -203,7 +203,7 @@ def _sweep(args) -> int:
     r = sweep(terrain, n=args.n, seed=args.seed, store=args.store, executor=_executor(args), nodes=nodes,
               workers=args.workers, max_wall_time=args.max_wall_time, progress=not args.quiet, robot=robot,
               simulate=args.simulate, preset=args.preset, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
-              **parse_kv(args.set, "--set"))
+              **_settings(args))
     print(r.summary())
     print(f"runs in {args.store} ({r.solved_now} solved now, {r.n - r.solved_now} already stored)")
     return 0
@@ -343,7 +343,24 @@ def _common(p, nodes_default="21,21,21,5"):
     p.add_argument("--nodes", default=nodes_default, help="odd node counts per domain (default %(default)s)")
     p.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE", help="IPOPT options")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="NLP settings (see amber_opt.nlp.Settings)")
+    p.add_argument("--speed", type=POS_FLOAT, default=None, metavar="V",
+                   help="hold the step's average speed at V m/s (the setting speed; default: free)")
+    p.add_argument("--speed-tol", type=float, default=None, metavar="DV",
+                   help="let the speed lie within V +- DV m/s (the setting speed_tol; default 0, an equality)")
     _preset_option(p)
+
+
+def _settings(args) -> dict:
+    """--set KEY=VALUE with --speed and --speed-tol folded in (each setting given once)."""
+    kw = parse_kv(args.set, "--set")
+    for flag, name in (("--speed", "speed"), ("--speed-tol", "speed_tol")):
+        val = getattr(args, name)
+        if val is None:
+            continue
+        if name in kw:
+            raise ValueError(f"{flag}: {name} is also given in --set ({name}={kw[name]!r}); give it once")
+        kw[name] = val
+    return kw
 
 
 def _preset_option(p):

@@ -79,16 +79,8 @@ class GaitResult:
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
         meta = dict(extra or {})
-        meta.update({k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
-                                                   "max_violation", "cot", "cot_objective", "step_time", "step_length",
-                                                   "speed", "seed", "total_mass", "settings", "ipopt_options", "stats",
-                                                   "error", "sequence", "robot_spec")})
-        meta["terrain"] = repr(self.terrain)
-        meta["nodes"] = list(self.nodes)
-        from ._version import __version__
-        meta["version"] = __version__
-        arrays = ({k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
-                  if trajectories else {})
+        meta.update(self.header())
+        arrays = self.arrays() if trajectories else {}
         if not path.parent.is_dir():
             raise FileNotFoundError(f"path: directory {str(path.parent)!r} does not exist (saving {str(path)!r})")
         tmp = path.with_name(path.name + ".tmp.npz")
@@ -116,16 +108,38 @@ class GaitResult:
             raise ValueError(not_ours + " (not an .npz archive of arrays)") from None
         except (OSError, EOFError, zipfile.BadZipFile) as e:
             raise ValueError(f"{not_ours} ({type(e).__name__}: {e})") from None
+        return cls.from_parts(meta, arrays, f"path: {str(path)!r}")
+
+    @classmethod
+    def from_parts(cls, meta: dict, arrays: dict, where: str = "gait") -> "GaitResult":
+        """A gait from the JSON header and the arrays :meth:`save` writes (a gait file, or one entry
+        of a gait library); ``where`` names the source in errors."""
         if not isinstance(meta, dict) or "terrain" not in meta or "nodes" not in meta:
-            raise ValueError(not_ours + " (its header lacks the terrain and nodes)")
+            raise ValueError(f"{where} is not a gait file written by amber_opt (its header lacks the terrain and nodes)")
         names = {f.name for f in dataclasses.fields(cls)}
         if "q" not in arrays:
-            raise ValueError(f"path: {str(path)!r} holds no trajectories (a sweep keeps them for converged "
+            raise ValueError(f"{where} holds no trajectories (a sweep keeps them for converged "
                              f"runs only; status {meta.get('status')!r})")
         meta = {k: v for k, v in meta.items() if k in names}  # sweep files carry more
         meta["terrain"] = terrain_from_repr(meta["terrain"])
         meta["nodes"] = tuple(meta["nodes"])
-        return cls(**meta, **arrays)
+        return cls(**meta, **{k: arrays[k] for k in cls._ARRAYS if k in arrays})
+
+    def header(self) -> dict:
+        """The JSON header :meth:`save` writes (everything but the arrays)."""
+        meta = {k: getattr(self, k) for k in ("success", "status", "status_code", "iterations", "solve_time",
+                                              "max_violation", "cot", "cot_objective", "step_time", "step_length",
+                                              "speed", "seed", "total_mass", "settings", "ipopt_options", "stats",
+                                              "error", "sequence", "robot_spec")}
+        meta["terrain"] = repr(self.terrain)
+        meta["nodes"] = list(self.nodes)
+        from ._version import __version__
+        meta["version"] = __version__
+        return meta
+
+    def arrays(self) -> dict:
+        """The arrays :meth:`save` writes."""
+        return {k: np.asarray(getattr(self, k)) for k in self._ARRAYS if getattr(self, k) is not None}
 
     # ------------------------------------------------------- hybrid system
     def contact_sequence(self):

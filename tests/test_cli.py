@@ -144,6 +144,10 @@ def test_table2_preset_and_simulate(tmp_path):
     (["solve", "--max-iter", "-5"], "--max-iter"),
     (["simulate", "/no/such/gait.npz"], "gait: no such file"),
     (["simulate", "README.md", "--steps", "0"], "--steps"),
+    (["solve", "--speed", "-1"], "--speed"),
+    (["solve", "--speed", "0.5", "--speed-tol", "0.6"], "speed_tol: expected a speed band in [0, 0.5)"),
+    (["sweep", "--speed", "0.5", "--set", "speed=0.6", "--store", "/tmp/amber_opt_bad_sweep"],
+     "--speed: speed is also given in --set"),
 ])
 def test_bad_input_exit_2(args, word):
     r = run(*args)

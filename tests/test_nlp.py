@@ -502,3 +502,29 @@ def test_slip_band_jacobian_fd_and_bounds():
     for bad in (0.0, -1e-4, 0.02, True, "1e-4"):
         with pytest.raises(ValueError, match="slip_band"):
             GaitNLP(Flat(), nodes=SMALL, slip_band=bad)
+
+
+def test_speed_row_jacobian_fd_bounds_and_value():
+    """Speed (speed, speed_tol): one row d / T, FD-checked; its bounds are the band; it is the
+    gait's average speed; absent by default; bad values refused by name."""
+    for ter in (Flat(), Ramp(0.1)):
+        nlp = GaitNLP(ter, nodes=SMALL, speed=0.6, speed_tol=0.05)
+        for seed in (0, 1):
+            check_jacobian(nlp, nlp.random_guess(seed, "uniform"))
+    nlp = GaitNLP(Flat(), nodes=(3, 5, 3, 3), speed=0.7)
+    o0, o1 = nlp.row_offsets["speed"]
+    assert o1 - o0 == 1
+    cl, cu = nlp.bounds_all()
+    assert cl[o0] == cu[o0] == 0.7                                              # an equality at tol 0
+    x = nlp.random_guess(2, "uniform")
+    D = nlp.unpack(x)
+    T = sum(d["dt"] * (d["q"].shape[0] - 1) / 2 for d in D)
+    assert abs(nlp.constraints_all(x)[o0] - D[0]["d"] / T) < 1e-12
+    assert "speed" not in GaitNLP(Flat(), nodes=SMALL).row_offsets
+    lo, hi = GaitNLP(Flat(), nodes=SMALL, speed=0.6, speed_tol=0.1).bounds_all()
+    assert lo[-1] == pytest.approx(0.5) and hi[-1] == pytest.approx(0.7)
+    for kw, name in ((dict(speed=0.0), "speed"), (dict(speed=-0.5), "speed"), (dict(speed="1"), "speed"),
+                     (dict(speed=4.0), "speed"), (dict(speed=0.5, speed_tol=0.5), "speed_tol"),
+                     (dict(speed=0.5, speed_tol=-0.1), "speed_tol")):
+        with pytest.raises(ValueError, match=f"^{name}:"):
+            GaitNLP(Flat(), nodes=SMALL, **kw)

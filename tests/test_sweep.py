@@ -104,6 +104,12 @@ def test_store_with_other_parameters_is_refused(tmp_path):
     meta["made_by"] = "0.0.1"
     man.write_text(json.dumps(meta))
     assert sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST).solved_now == 0
+    # a setting added to the NLP since the store was made resumes it at its default, not otherwise
+    del meta["nlp"]["speed"]
+    man.write_text(json.dumps(meta))
+    assert sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST).solved_now == 0
+    with pytest.raises(StoreMismatch, match=r"nlp\.speed: stored None, asked 0\.5"):
+        sweep(Flat(), n=1, seed=0, store=store, workers=1, speed=0.5, **FAST)
     meta["store_format"] = 0
     man.write_text(json.dumps(meta))
     with pytest.raises(StoreMismatch, match="store format 0"):

@@ -66,6 +66,19 @@ def _differences(have: dict, want: dict, prefix="") -> list:
     return out
 
 
+def _added_at_default(have: dict, params: dict):
+    """A setting added to the NLP after a store was made is absent from its ``nlp``; asked at its
+    default (which leaves the NLP as it was) it is no difference, so it is filled in here."""
+    from ..nlp.settings import Settings
+    defaults = Settings().as_dict()
+    stored = have.get("nlp")
+    if not isinstance(stored, dict):
+        return
+    for k, v in params.get("nlp", {}).items():
+        if k not in stored and k in defaults and v == defaults[k]:
+            stored[k] = v
+
+
 def load_records(store: Path, params: dict) -> dict:
     """Records already in the store, after checking its identity (:func:`store_identity`)."""
     man = store / "sweep.json"
@@ -75,6 +88,7 @@ def load_records(store: Path, params: dict) -> dict:
             raise StoreMismatch(f"store: {str(store)!r} is of store format {have.get('store_format', 0)!r} "
                                 f"(made by amber_opt {have.get('made_by', have.get('version', '?'))}), this "
                                 f"version reads format {params['store_format']}; use another store")
+        _added_at_default(have, params)
         diff = _differences({k: v for k, v in have.items() if k not in _NOT_IDENTITY},
                             {k: v for k, v in params.items() if k not in _NOT_IDENTITY})
         if diff:

@@ -13,7 +13,7 @@ import numpy as np
 from ..hermite_simpson import between_points
 from .blocks import (Anchor, BetweenNodeCone, BetweenNodeDynamics, BetweenNodePower, BetweenNodeTorque,
                      Collocation, ContactAcceleration, ContactDistance, ContactSlip, ContactVelocity, Dynamics,
-                     FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Transition,
+                     FrictionCone, MidpointDistance, PowerSlack, PowerSplit, SoleClearance, Speed, Transition,
                      VelocityDefect)
 from .variables import torque_bound
 
@@ -68,6 +68,8 @@ def make_blocks(L, robot, s, masks, terrain, frame, seq, index1: bool) -> list:
         perm = r.relabel.q_perm if periodic else np.arange(r.nq)
         blocks.append(Transition(L, n, seq.next_domain(n), perm, L.impulse_points[n], mk, ter, t, nvec, periodic))
     blocks.append(Anchor(L, r.contact_frames.index(s.anchor), mk))               # the origin
+    if s.speed is not None:                                                      # speed as a parameter
+        blocks.append(Speed(L, s.speed, s.speed_tol))
     return blocks
 
 

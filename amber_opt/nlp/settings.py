@@ -109,6 +109,9 @@ class Settings:
         An active point's tangential displacement from where its domain began (m).
     refine, refine_tol : int, float
         Rounds of between-node refinement after a solve, and the violation (m) that triggers one.
+    speed, speed_tol : float or None, float
+        The step's average speed d / T held within ``speed +- speed_tol`` (m/s; an equality at
+        ``speed_tol`` 0); None leaves the speed free (the paper's NLP).
     """
 
     mu: float = 0.6
@@ -159,6 +162,8 @@ class Settings:
     slip_band: float | None = 1e-4
     refine: int = 2
     refine_tol: float = 1e-5
+    speed: float | None = None
+    speed_tol: float = 0.0
 
     @classmethod
     def from_kwargs(cls, **kw) -> "Settings":
@@ -240,6 +245,10 @@ class Settings:
         num("ascent_hip_speed_min", self.ascent_hip_speed_min, lo=0, hi=self.base_speed, lo_open=True, hi_open=True,
             allow_none=True, unit="m/s (within base_speed)", what="a speed")
         num("ascent_angle", self.ascent_angle, lo=0, hi=math.pi / 2, hi_open=True, unit="rad", what="a slope")
+        num("speed", self.speed, lo=0, hi=self.base_speed, lo_open=True, allow_none=True,
+            unit="m/s (within base_speed)", what="a speed")
+        num("speed_tol", self.speed_tol, lo=0, hi=self.speed, hi_open=self.speed is not None,
+            unit="m/s (below speed)", what="a speed band")
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

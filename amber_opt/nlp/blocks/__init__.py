@@ -11,6 +11,7 @@ module             blocks                                      equations
                    :class:`ContactVelocity`, :class:`ContactSlip`  Eqs. 13-16
 ``clearance``      :class:`MidpointDistance`, :class:`SoleClearance`  Eq. 16 between nodes
 ``transition``     :class:`Transition`, :class:`Anchor`        Eqs. 7-8
+``speed``          :class:`Speed`                              (speed as a parameter)
 =================  ==========================================  ==================
 
 Every block follows :class:`~.base.Block`: pattern and row count fixed at
@@ -23,9 +24,10 @@ from .collocation import Collocation, VelocityDefect
 from .contact import BetweenNodeCone, ContactDistance, ContactSlip, ContactVelocity, FrictionCone
 from .dynamics import BetweenNodeDynamics, ContactAcceleration, Dynamics
 from .power import BetweenNodePower, BetweenNodeTorque, PowerSlack, PowerSplit
+from .speed import Speed
 from .transition import Anchor, Transition
 
 __all__ = ["Block", "Collocation", "VelocityDefect", "Dynamics", "ContactAcceleration", "BetweenNodeDynamics", "PowerSlack", "PowerSplit", "BetweenNodePower", "BetweenNodeTorque", "BetweenNodeCone",
            "FrictionCone", "ContactDistance", "ContactVelocity", "ContactSlip", "MidpointDistance",
            "SoleClearance",
-           "Transition", "Anchor"]
+           "Transition", "Anchor", "Speed"]

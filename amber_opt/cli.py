@@ -41,6 +41,9 @@ FLAG_OF = {
     "plot": {"gait": "path"},
     "export": {"rate": "--rate"},
     "summary": {"total_mass": "--mass"},
+    "library": {"nodes": "--nodes", "restarts": "--restarts", "speed_tol": "--speed-tol", "speeds": "--speeds",
+                "terrains": "--terrains", "walk_steps": "--walk-steps", "workers": "--workers",
+                "speed": "--speed", "store": "--store", "ipopt_options": "--ipopt", "--terrain": "--terrains"},
 }
 
 
@@ -505,7 +508,83 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "check passes, 1 if not.\nexample: amber-opt check gait.npz")
     ck.add_argument("gait", help="gait file (.npz)")
     ck.set_defaults(func=_check)
+
+    lb = sub.add_parser("library", help="a gait library over terrain and speed: build, show, pick",
+                        formatter_class=RD,
+                        description="A grid of terrains x speeds solved by continuation from solved neighbours, each\n"
+                                    "gait verified and walked in MuJoCo (amber_opt.library). A cell takes one to\n"
+                                    "three minutes of a core at the paper's nodes; the build is resumable.\n"
+                                    "examples:\n  amber-opt library build --terrains ramp:-0.1 flat ramp:0.1 "
+                                    "--speeds 0.6 0.8 1.0 --store lib\n"
+                                    "  amber-opt library show lib/library.npz\n"
+                                    "  amber-opt library pick lib/library.npz --terrain ramp:0.05 --speed 0.7 --out g.npz")
+    lsub = lb.add_subparsers(dest="library_cmd", parser_class=_Parser, metavar="ACTION", required=True)
+    lbb = lsub.add_parser("build", help="solve the grid (resumable)", formatter_class=RD)
+    lbb.add_argument("--terrains", nargs="+", required=True,
+                     help="in grid order, e.g. ramp:-0.1 flat ramp:0.1 (neighbours are adjacent)")
+    lbb.add_argument("--speeds", nargs="+", type=POS_FLOAT, required=True, help="m/s, e.g. 0.6 0.8 1.0")
+    lbb.add_argument("--store", required=True, help="directory of the build (library.npz is written there)")
+    lbb.add_argument("--nodes", default="21,21,21,5", help="odd node counts per domain (default %(default)s)")
+    lbb.add_argument("--restarts", type=POS_INT, default=3,
+                     help="random guesses for the first cell and where continuation fails (default 3)")
+    lbb.add_argument("--speed-tol", type=float, default=0.0, help="band of the speed row, m/s (default 0)")
+    lbb.add_argument("--walk-steps", type=NONNEG_INT, default=20,
+                     help="steps walked in MuJoCo per verified gait (default 20; 0: none)")
+    lbb.add_argument("--workers", type=POS_INT, default=None, help="local processes (default: one per core)")
+    lbb.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="NLP settings for every cell")
+    lbb.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE", help="IPOPT options for every cell")
+    lbb.add_argument("--quiet", action="store_true", help="no progress bar")
+    lbb.set_defaults(func=_library_build)
+    lbs = lsub.add_parser("show", help="one line per entry", formatter_class=RD)
+    lbs.add_argument("library", help="library file (library.npz)")
+    lbs.set_defaults(func=_library_show)
+    lbp = lsub.add_parser("pick", help="write the usable gait nearest a terrain and speed", formatter_class=RD)
+    lbp.add_argument("library", help="library file (library.npz)")
+    lbp.add_argument("--terrain", default="flat", help="flat | ramp:ALPHA | stairs:H[,W]")
+    lbp.add_argument("--speed", type=POS_FLOAT, required=True, help="m/s")
+    lbp.add_argument("--out", default="gait.npz", help="gait file to write (default %(default)s)")
+    lbp.set_defaults(func=_library_pick)
     return p
+
+
+def _load_library(text: str):
+    from .library import GaitLibrary
+    try:
+        return GaitLibrary.load(text)
+    except (ValueError, FileNotFoundError) as e:
+        msg = str(e)
+        raise ValueError("library:" + (msg.partition(":")[2] if msg.startswith("path:") else " " + msg)) from None
+
+
+def _library_build(args) -> int:
+    from pathlib import Path
+    from .library import build_library
+    if Path(args.store).exists() and not Path(args.store).is_dir():
+        raise ValueError(f"--store: {args.store!r} is a file; a library build is a directory")
+    terrains = [parse_terrain(t) for t in args.terrains]
+    lib = build_library(terrains, args.speeds, args.store, nodes=_parse_nodes(args.nodes), restarts=args.restarts,
+                        speed_tol=args.speed_tol, walk_steps=args.walk_steps, workers=args.workers,
+                        progress=not args.quiet, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
+                        **parse_kv(args.set, "--set"))
+    print(lib.table())
+    print(f"{len(lib.usable())} of {len(lib)} entries usable; wrote {Path(args.store) / 'library.npz'}")
+    return 0
+
+
+def _library_show(args) -> int:
+    lib = _load_library(args.library)
+    print(lib.table())
+    print(f"{len(lib.usable())} of {len(lib)} entries usable")
+    return 0
+
+
+def _library_pick(args) -> int:
+    lib = _load_library(args.library)
+    out = _out_path(args.out)
+    e = lib.nearest(parse_terrain(args.terrain), args.speed)
+    path = e.gait.save(out)
+    print(f"{e.terrain} at {e.speed:g} m/s (COT of the motion {e.cot_motion:.4f}, walks {e.walks}); wrote {path}")
+    return 0
 
 
 def main(argv=None) -> int:

@@ -7,7 +7,9 @@ given ``out``, writes it (PNG, SVG, PDF by the suffix).
 * :func:`phase`: q against v per joint (Fig. 5);
 * :func:`tiles`: walking tiles, stick figures on the terrain (Fig. 4);
 * :func:`forces`: contact forces in the surface frame and friction-cone margin;
-* :func:`animate`: a GIF of several steps.
+* :func:`animate`: a GIF of several steps;
+* :func:`library_map`, :func:`cot_speed`: a gait library's COT of the motion over its grid, and
+  against speed per terrain.
 """
 from __future__ import annotations
 
@@ -422,3 +424,58 @@ def plot_gait(gait, kind: str = "joints", out=None, **kw):
     if kind not in KINDS:
         raise ValueError(f"kind: expected one of {', '.join(KINDS)} (or histogram for a sweep), got {kind!r}")
     return KINDS[kind](gait, out=out, **kw)
+
+
+def _library_grid(lib):
+    """(terrain labels, speeds, COT (T, S) with NaN where unusable, state (T, S): 0 usable and
+    walking or not walked, 1 usable but falls, 2 unusable)."""
+    T, S = len(lib.terrains), len(lib.speeds)
+    cot = np.full((T, S), np.nan)
+    state = np.full((T, S), 2)
+    for e in lib.entries:
+        i, j = lib.terrains.index(e.terrain), lib.speeds.index(e.speed)
+        if e.usable:
+            cot[i, j] = e.cot_motion
+            state[i, j] = 1 if e.walks is False else 0
+    return list(lib.terrains), lib.speeds, cot, state
+
+
+def library_map(lib, out=None):
+    """A gait library's COT of the motion over terrain x speed (a heat map); cells with no
+    verified gait crossed, gaits that fall in MuJoCo ringed."""
+    plt = pyplot()
+    labels, speeds, cot, state = _library_grid(lib)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.8 * len(speeds), 1.0 + 0.5 * len(labels)))
+    im = ax.imshow(cot, origin="lower", aspect="auto", cmap="viridis")
+    for i in range(len(labels)):
+        for j in range(len(speeds)):
+            if state[i, j] == 2:
+                ax.text(j, i, "x", ha="center", va="center", color="red", fontsize=14)
+            else:
+                ax.text(j, i, f"{cot[i, j]:.3f}", ha="center", va="center", color="w", fontsize=7)
+                if state[i, j] == 1:
+                    ax.add_patch(plt.Circle((j, i), 0.42, fill=False, color="red", lw=1.5))
+    ax.set_xticks(range(len(speeds)), [f"{v:g}" for v in speeds])
+    ax.set_yticks(range(len(labels)), labels)
+    ax.set_xlabel("speed (m/s)")
+    ax.set_title("COT of the motion (x: no verified gait; ringed: falls in MuJoCo)", fontsize=9)
+    fig.colorbar(im, ax=ax, label="COT")
+    return _save(fig, out)
+
+
+def cot_speed(lib, out=None):
+    """COT of the motion against speed, one line per terrain of a gait library; gaits that fall
+    in MuJoCo hollow."""
+    plt = pyplot()
+    labels, speeds, cot, state = _library_grid(lib)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, lab in enumerate(labels):
+        line, = ax.plot(speeds, cot[i], "-", label=lab)
+        for j, v in enumerate(speeds):
+            if state[i, j] < 2:
+                ax.plot(v, cot[i, j], "o", color=line.get_color(), mfc="none" if state[i, j] == 1 else line.get_color())
+    ax.set_xlabel("speed (m/s)")
+    ax.set_ylabel("COT of the motion")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, out)

@@ -117,7 +117,7 @@ LAYERS = [
     {"nlp"},
     {"ipopt", "result", "motion", "verify", "solve", "presets"},
     {"sim", "plots", "export"},
-    {"experiments", "sweep", "study"},
+    {"experiments", "sweep", "study", "library"},
     {"cli", "__init__", "__main__"},
 ]
 #: the one documented exception: GaitResult.plot / .export import their layer when called

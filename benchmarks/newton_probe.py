@@ -160,7 +160,7 @@ def one(seed: int, newton: bool, opts: dict, max_iter, init=None, settings=None)
     try:
         with tempfile.TemporaryDirectory() as d:
             log = Path(d) / "ipopt.txt"
-            o = dict(opts, output_file=str(log), file_print_level=5)
+            o = dict(dict(output_file=str(log), file_print_level=5), **opts)
             if newton:
                 o["hessian_approximation"] = "exact"
             if max_iter is not None:

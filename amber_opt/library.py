@@ -11,13 +11,14 @@ ramp row beside a stairs row, is allowed but continuation across kinds is a bigg
 sorted. Every cell is solved at its speed (the ``speed`` setting, ``speed_tol`` from the build).
 
 **Continuation.** The root cell (the terrain nearest flat ground, the speed in the middle) is
-solved from ``restarts`` random guesses and the cheapest verified gait kept. Every other cell is
-solved from the gait of a solved neighbour at one grid step (:func:`continuation_plan`: a
-neighbour in speed on the same terrain first, else a neighbour in terrain at the same speed),
-with :data:`CONTINUATION_IPOPT` (a small initial barrier and bound push, since the guess is
-already a gait). The cells come in waves of equal grid distance from the root; the cells of one
-wave are solved in parallel. A cell whose continuation does not converge or does not verify is
-solved from random guesses (seeds ``0 .. restarts - 1``), the cheapest verified gait kept.
+solved from ``restarts`` random guesses (in parallel, one task each) and the cheapest verified
+gait kept; a random start solves the free-speed NLP first and the cell's speed from that gait.
+Every other cell is solved from the gait of a solved neighbour at one grid step
+(:func:`continuation_plan`: a neighbour in speed on the same terrain first, else a neighbour in
+terrain at the same speed), with :data:`CONTINUATION_IPOPT`. The cells come in waves of equal grid
+distance from the root; the cells of one wave are solved in parallel. A cell whose continuation
+does not converge or does not verify is solved from random starts (seeds ``0 .. restarts - 1``),
+the cheapest verified gait kept.
 
 **What an entry holds.** Its gait, the record of every attempt (how it was started, status,
 iterations, time), whether it verifies (:func:`amber_opt.verify`), and with ``walk_steps`` > 0
@@ -365,58 +366,78 @@ def _cell_path(store: Path, k: int) -> Path:
     return store / "cells" / f"cell_{k:04d}.npz"
 
 
-def solve_cell(params: dict, k: int):
-    """One cell of a build, in its worker: continuation from the parent's gait file (if any),
-    random restarts where it fails, verify, walk. ``(k, (record, GaitResult or None), None)`` or
-    ``(k, None, traceback)``."""
+def solve_task(params: dict, i: int):
+    """One task of a build, in its worker: a cell solved by continuation from its parent's gait
+    file (random restarts after it, where it fails), or from one random guess. A random start
+    solves the free-speed NLP first and then the cell's speed from that gait (from a random guess
+    the speed row alone kept flat ground at 0.9 m/s from converging in 1500 iterations, three
+    seeds of three). The best verified gait is walked. ``(i, (attempts, GaitResult or None,
+    walk fields), None)`` or ``(i, None, traceback)``."""
     from .solve import solve_gait
     from .verify import verify
     try:
-        cell = params["cells"][str(k)]
-        terrain = terrain_from_repr(cell["terrain"])
-        speed = float(cell["speed"])
-        settings = dict(params["settings"], speed=speed, speed_tol=params["speed_tol"])
+        task = params["tasks"][str(i)]
+        terrain = terrain_from_repr(task["terrain"])
+        speed = float(task["speed"])
+        settings = dict(params["settings"])
+        at_speed = dict(settings, speed=speed, speed_tol=params["speed_tol"])
         nodes = tuple(params["nodes"])
+        cont = dict(CONTINUATION_IPOPT, **params["ipopt_options"])
         attempts, best = [], None
 
-        def attempt(start, **kw):
+        def attempt(start, kw, stage_settings):
             nonlocal best
-            g = solve_gait(terrain, nodes=nodes, **kw, **settings)
-            ok = bool(verify(g).ok) if g.success else None
+            g = solve_gait(terrain, nodes=nodes, **kw, **stage_settings)
+            final = "speed" in stage_settings
+            ok = bool(verify(g).ok) if (g.success and final) else None
             attempts.append(dict(start=start, status=g.status, iterations=int(g.iterations),
                                  solve_time=float(g.solve_time), verified=ok,
                                  cot_motion=float(g.cot_variants.get("motion", math.nan)) if g.success else math.nan))
             if ok and (best is None or g.cot_variants["motion"] < best[0].cot_variants["motion"]):
                 best = (g, start)
-            return ok
+            return g
 
-        parent = cell.get("parent")
+        def from_random(seed):
+            free = attempt(f"random seed {seed}, speed free", dict(seed=seed, ipopt_options=dict(params["ipopt_options"])),
+                           settings)
+            if free.success:
+                attempt(f"random seed {seed}, then {speed:g} m/s", dict(initial_guess=free, ipopt_options=cont), at_speed)
+
+        parent = task.get("parent")
         if parent is not None:
-            guess = GaitResult.load(parent["file"])
-            attempt(f"continuation from {parent['terrain']} at {parent['speed']:g} m/s", initial_guess=guess,
-                    ipopt_options=dict(CONTINUATION_IPOPT, **params["ipopt_options"]))
-        if best is None:
-            for seed in range(int(params["restarts"])):
-                attempt(f"random seed {seed}", seed=seed, ipopt_options=dict(params["ipopt_options"]))
-        rec = dict(terrain=cell["terrain"], speed=speed, attempts=attempts, walks=None, sim_steps=None, sim_cot=None,
-                   error=None)
-        if best is None:
-            last = attempts[-1] if attempts else {}
-            rec.update(status=last.get("status", "no attempt"), success=False, verified=None, cot_motion=math.nan,
-                       iterations=sum(a["iterations"] for a in attempts),
-                       solve_time=sum(a["solve_time"] for a in attempts), start="")
-            return k, (rec, None), None
-        g, start = best
-        rec.update(status=g.status, success=True, verified=True, cot_motion=float(g.cot_variants["motion"]),
-                   iterations=sum(a["iterations"] for a in attempts), solve_time=sum(a["solve_time"] for a in attempts),
-                   start=start)
-        if params["walk_steps"]:
+            attempt(f"continuation from {parent['terrain']} at {parent['speed']:g} m/s",
+                    dict(initial_guess=GaitResult.load(parent["file"]), ipopt_options=cont), at_speed)
+            if best is None:
+                for seed in range(int(params["restarts"])):
+                    from_random(seed)
+        for seed in task.get("seeds", []):
+            from_random(seed)
+        walk = dict(walks=None, sim_steps=None, sim_cot=None)
+        if best is not None and params["walk_steps"]:
             from .sim.validate import walk_test
-            w = walk_test(g, steps=int(params["walk_steps"]))
-            rec.update(walks=bool(w.walks), sim_steps=int(w.steps), sim_cot=float(w.cot_sim))
-        return k, (rec, g), None
+            w = walk_test(best[0], steps=int(params["walk_steps"]))
+            walk = dict(walks=bool(w.walks), sim_steps=int(w.steps), sim_cot=float(w.cot_sim))
+        return i, (attempts, best, walk), None
     except Exception:
-        return k, None, traceback.format_exc()
+        return i, None, traceback.format_exc()
+
+
+def _cell_record(terrain: str, speed: float, results: list) -> tuple:
+    """A cell's record and gait from its tasks' results ``(attempts, best, walk)``: the cheapest
+    verified gait of all (by COT of the motion), every attempt listed."""
+    attempts = [a for r in results for a in r[0]]
+    done = [(r[1], r[2]) for r in results if r[1] is not None]
+    rec = dict(terrain=terrain, speed=speed, attempts=attempts, iterations=sum(a["iterations"] for a in attempts),
+               solve_time=sum(a["solve_time"] for a in attempts), error=None)
+    if not done:
+        last = attempts[-1] if attempts else {}
+        rec.update(status=last.get("status", "no attempt"), success=False, verified=None, cot_motion=math.nan,
+                   start="", walks=None, sim_steps=None, sim_cot=None)
+        return rec, None
+    (g, start), walk = min(done, key=lambda d: d[0][0].cot_variants["motion"])
+    rec.update(status=g.status, success=True, verified=True, cot_motion=float(g.cot_variants["motion"]), start=start,
+               **walk)
+    return rec, g
 
 
 def _identity(terrains, speeds, nodes, settings, ipopt_options, restarts, speed_tol, walk_steps) -> dict:
@@ -459,7 +480,7 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
     workers, executor :
         As for :func:`amber_opt.sweep`: local processes, or any ``concurrent.futures.Executor``.
     run : callable, optional
-        The function solving one cell (default :func:`solve_cell`; tests inject others).
+        The function solving one task (default :func:`solve_task`; tests inject others).
     **settings
         NLP settings for every cell (``speed`` and ``speed_tol`` are the build's).
     """
@@ -513,38 +534,50 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
     bar = _bar(nt * ns, len(done)) if progress else None
     t0 = time.time()
     for wave in continuation_plan(nt, ns, root_cell(terrains, speeds)):
-        todo, cells = [], {}
+        tasks, cell_of, pending, results = {}, {}, {}, {}
         for (i, j), parents in wave:
             k = index[(i, j)]
             if k in done:
                 continue
-            cell = dict(terrain=repr(terrains[i]), speed=speeds[j], parent=None)
+            base = dict(terrain=repr(terrains[i]), speed=speeds[j])
+            parent = None
             for pi, pj in (parents if continuation else []):
                 pk = index[(pi, pj)]
                 if done.get(pk, {}).get("verified"):
-                    cell["parent"] = dict(file=str(_cell_path(store, pk)), terrain=repr(terrains[pi]), speed=speeds[pj])
+                    parent = dict(file=str(_cell_path(store, pk)), terrain=repr(terrains[pi]), speed=speeds[pj])
                     break
-            cells[str(k)] = cell
-            todo.append(k)
-        if not todo:
+            # a cell with a parent is one task; one without, a task per random seed (in parallel)
+            subtasks = ([dict(base, parent=parent)] if parent is not None
+                        else [dict(base, parent=None, seeds=[seed]) for seed in range(restarts)])
+            for t in subtasks:
+                tid = len(tasks)
+                tasks[str(tid)] = t
+                cell_of[tid] = k
+            pending[k], results[k] = len(subtasks), []
+        if not tasks:
             continue
-        wave_params = dict(params, cells=cells)
+        wave_params = dict(params, tasks=tasks)
 
-        def finish(k, out, err, status=None):
+        def finish(tid, out, err, status=None):
+            k = cell_of[tid]
+            t = tasks[str(tid)]
             if out is None:
-                rec = dict(terrain=cells[str(k)]["terrain"], speed=cells[str(k)]["speed"], status=status or "Python_Exception",
-                           success=False, verified=None, cot_motion=math.nan, iterations=0, solve_time=0.0, start="",
-                           attempts=[], walks=None, sim_steps=None, sim_cot=None, error=err)
-                g = None
-            else:
-                rec, g = out
+                out = ([dict(start="", status=status or "Python_Exception", iterations=0, solve_time=0.0, verified=None,
+                             cot_motion=math.nan, error=err)], None, None)
+            results[k].append(out)
+            pending[k] -= 1
+            if pending[k]:
+                return
+            rec, g = _cell_record(t["terrain"], t["speed"], results[k])
+            errors = [a.get("error") for a in rec["attempts"] if a.get("error")]
+            rec["error"] = errors[0] if errors else None
             _write_cell(store, k, rec, g)
             done[k] = rec
             if bar is not None:
                 bar.update(1)
                 usable = sum(bool(r.get("verified")) for r in done.values())
                 bar.set_postfix_str(f"usable {usable}, {time.time() - t0:.0f} s")
-        run_indices(run or solve_cell, wave_params, todo, finish, executor=executor, workers=workers)
+        run_indices(run or solve_task, wave_params, sorted(cell_of), finish, executor=executor, workers=workers)
         _assemble(store, terrains, speeds, index, params).save(store / "library.npz")
     if bar is not None:
         bar.close()

@@ -40,24 +40,24 @@ def test_root_is_the_flattest_terrain_and_the_middle_speed():
 
 
 class FakeSolve:
-    """Stands in for solve_cell: records which parent each cell was started from, fails the cells
-    it is told to, returns the shared gait for the others."""
+    """Stands in for solve_task: records which parent each task was started from (or its seeds),
+    fails the cells it is told to, returns the shared gait for the others."""
 
     def __init__(self, gait, fail=()):
         self.gait, self.fail, self.calls = gait, set(fail), []
 
-    def __call__(self, params, k):
-        cell = params["cells"][str(k)]
-        key = (cell["terrain"], cell["speed"])
-        self.calls.append((key, None if cell["parent"] is None else (cell["parent"]["terrain"], cell["parent"]["speed"])))
-        start = ("random seed 0" if cell["parent"] is None
-                 else f"continuation from {cell['parent']['terrain']} at {cell['parent']['speed']:g} m/s")
+    def __call__(self, params, i):
+        task = params["tasks"][str(i)]
+        key = (task["terrain"], task["speed"])
+        parent = None if task["parent"] is None else (task["parent"]["terrain"], task["parent"]["speed"])
+        self.calls.append((key, parent, tuple(task.get("seeds", ()))))
+        start = (f"random seed {task['seeds'][0]}" if parent is None
+                 else f"continuation from {parent[0]} at {parent[1]:g} m/s")
         ok = key not in self.fail
-        rec = dict(terrain=cell["terrain"], speed=cell["speed"], status="Solve_Succeeded" if ok else "Maximum_Iterations_Exceeded",
-                   success=ok, verified=True if ok else None, cot_motion=0.1 if ok else math.nan, iterations=10,
-                   solve_time=1.0, start=start if ok else "", attempts=[dict(start=start)], walks=None, sim_steps=None,
-                   sim_cot=None, error=None)
-        return k, (rec, self.gait if ok else None), None
+        att = [dict(start=start, status="Solve_Succeeded" if ok else "Maximum_Iterations_Exceeded", iterations=10,
+                    solve_time=1.0, verified=True if ok else None, cot_motion=0.1 if ok else math.nan)]
+        best = (self.gait, start) if ok else None
+        return i, (att, best, dict(walks=None, sim_steps=None, sim_cot=None)), None
 
 
 def test_build_continues_from_neighbours_resumes_and_writes_one_file(tmp_path, gait):
@@ -66,8 +66,10 @@ def test_build_continues_from_neighbours_resumes_and_writes_one_file(tmp_path, g
     with ThreadPoolExecutor(2) as ex:
         lib = build_library(TERRAINS, SPEEDS, tmp_path / "lib", executor=ex, run=fake, progress=False, walk_steps=0)
     assert len(lib) == 9 and len(lib.usable()) == 8
-    parents = dict(fake.calls)
-    assert parents[(repr(Flat()), 0.8)] is None                                  # the root, from random guesses
+    parents = {key: parent for key, parent, _ in fake.calls}
+    root = [seeds for key, _, seeds in fake.calls if key == (repr(Flat()), 0.8)]
+    assert sorted(root) == [(0,), (1,), (2,)] and parents[(repr(Flat()), 0.8)] is None  # the root: a task per seed
+    assert lib.entry(Flat(), 0.8).iterations == 30 and len(lib.entry(Flat(), 0.8).attempts) == 3
     assert parents[(repr(Flat()), 0.6)] == (repr(Flat()), 0.8)                   # speed neighbour
     assert parents[(repr(Ramp(0.1)), 0.8)] == (repr(Flat()), 0.8)                # terrain neighbour
     assert parents[(repr(Ramp(-0.1)), 0.6)] == (repr(Ramp(-0.1)), 0.8)
@@ -89,6 +91,13 @@ def test_build_continues_from_neighbours_resumes_and_writes_one_file(tmp_path, g
     with pytest.raises(ValueError, match="speeds"):
         build_library(TERRAINS, [0.6, 0.9], tmp_path / "lib", run=again, progress=False, walk_steps=0)
     assert "Maximum_Iterations_Exceeded" in back.table()
+    # continuation off: every cell from random seeds, a task per seed
+    base = FakeSolve(gait)
+    with ThreadPoolExecutor(2) as ex:
+        build_library(TERRAINS[:2], SPEEDS[:2], tmp_path / "rand", executor=ex, run=base, progress=False,
+                      walk_steps=0, continuation=False, restarts=2)
+    assert sorted(seeds for _, _, seeds in base.calls) == [(0,), (0,), (0,), (0,), (1,), (1,), (1,), (1,)]
+    assert all(parent is None for _, parent, _ in base.calls)
 
 
 def _library(gait):

@@ -389,9 +389,11 @@ def solve_task(params: dict, i: int):
             nonlocal best
             g = solve_gait(terrain, nodes=nodes, **kw, **stage_settings)
             final = "speed" in stage_settings
-            ok = bool(verify(g).ok) if (g.success and final) else None
+            rep = verify(g) if (g.success and final) else None
+            ok = None if rep is None else bool(rep.ok)
             attempts.append(dict(start=start, status=g.status, iterations=int(g.iterations),
                                  solve_time=float(g.solve_time), verified=ok,
+                                 verify_failed=[] if rep is None else [c.name for c in rep.checks if not c.passed],
                                  cot_motion=float(g.cot_variants.get("motion", math.nan)) if g.success else math.nan))
             if ok and (best is None or g.cot_variants["motion"] < best[0].cot_variants["motion"]):
                 best = (g, start)
@@ -431,8 +433,10 @@ def _cell_record(terrain: str, speed: float, results: list) -> tuple:
                solve_time=sum(a["solve_time"] for a in attempts), error=None)
     if not done:
         last = attempts[-1] if attempts else {}
-        rec.update(status=last.get("status", "no attempt"), success=False, verified=None, cot_motion=math.nan,
-                   start="", walks=None, sim_steps=None, sim_cot=None)
+        unverified = any(a.get("verified") is False for a in attempts)   # converged, failed verify
+        rec.update(status="Not_Verified" if unverified else last.get("status", "no attempt"), success=False,
+                   verified=False if unverified else None, cot_motion=math.nan, start="", walks=None, sim_steps=None,
+                   sim_cot=None)
         return rec, None
     (g, start), walk = min(done, key=lambda d: d[0][0].cot_variants["motion"])
     rec.update(status=g.status, success=True, verified=True, cot_motion=float(g.cot_variants["motion"]), start=start,

@@ -428,12 +428,13 @@ def plot_gait(gait, kind: str = "joints", out=None, **kw):
 
 def _library_grid(lib):
     """(terrain labels, speeds, COT (T, S) with NaN where unusable, state (T, S): 0 usable and
-    walking or not walked, 1 usable but falls, 2 unusable)."""
+    walking or not walked, 1 usable but falls, 2 no verified gait, 3 not built yet)."""
     T, S = len(lib.terrains), len(lib.speeds)
     cot = np.full((T, S), np.nan)
-    state = np.full((T, S), 2)
+    state = np.full((T, S), 3)
     for e in lib.entries:
         i, j = lib.terrains.index(e.terrain), lib.speeds.index(e.speed)
+        state[i, j] = 2
         if e.usable:
             cot[i, j] = e.cot_motion
             state[i, j] = 1 if e.walks is False else 0
@@ -449,6 +450,8 @@ def library_map(lib, out=None):
     im = ax.imshow(cot, origin="lower", aspect="auto", cmap="viridis")
     for i in range(len(labels)):
         for j in range(len(speeds)):
+            if state[i, j] == 3:
+                continue
             if state[i, j] == 2:
                 ax.text(j, i, "x", ha="center", va="center", color="red", fontsize=14)
             else:
@@ -458,7 +461,7 @@ def library_map(lib, out=None):
     ax.set_xticks(range(len(speeds)), [f"{v:g}" for v in speeds])
     ax.set_yticks(range(len(labels)), labels)
     ax.set_xlabel("speed (m/s)")
-    ax.set_title("COT of the motion (x: no verified gait; ringed: falls in MuJoCo)", fontsize=9)
+    ax.set_title("COT of the motion (x: no verified gait; ringed: falls in MuJoCo; blank: not built)", fontsize=9)
     fig.colorbar(im, ax=ax, label="COT")
     return _save(fig, out)
 

@@ -33,6 +33,7 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--random", action="store_true", help="every cell from random guesses alone")
     p.add_argument("--set", nargs="*", default=[], help="NLP settings key=value")
+    p.add_argument("--figures", default=None, metavar="DIR", help="also write the heat map and COT against speed here")
     a = p.parse_args(argv)
     print(header(), flush=True)
     from amber_opt.library import build_library
@@ -54,6 +55,18 @@ def main(argv=None):
           f"continuation solves {len(cont)}, of which verified {cont_ok}; iterations per cell over all its attempts "
           f"median {np.median(its):.0f}, mean {its.mean():.0f}; solve time summed {solve:.0f} s; this call's wall "
           f"time {wall:.0f} s (0 cells solved if the store was complete)")
+    for t in lib.terrains:
+        row = [e for e in lib.usable() if e.terrain == t]
+        if row:
+            best = min(row, key=lambda e: e.cot_motion)
+            print(f"  {t:<12} cheapest at {best.speed:g} m/s: COT of the motion {best.cot_motion:.4f}; "
+                  + ", ".join(f"{e.speed:g}: {e.cot_motion:.4f}" for e in sorted(row, key=lambda e: e.speed)))
+    if a.figures:
+        from amber_opt.plots import cot_speed, library_map
+        out = Path(a.figures)
+        library_map(lib, out=out / "library_map.png")
+        cot_speed(lib, out=out / "library_cot_speed.png")
+        print(f"wrote {out / 'library_map.png'} and {out / 'library_cot_speed.png'}")
 
 
 if __name__ == "__main__":

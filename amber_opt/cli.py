@@ -43,7 +43,7 @@ FLAG_OF = {
     "summary": {"total_mass": "--mass"},
     "library": {"nodes": "--nodes", "restarts": "--restarts", "speed_tol": "--speed-tol", "speeds": "--speeds",
                 "terrains": "--terrains", "walk_steps": "--walk-steps", "workers": "--workers",
-                "speed": "--speed", "store": "--store", "ipopt_options": "--ipopt", "--terrain": "--terrains"},
+                "speed": "--speed", "store": "--store", "ipopt_options": "--ipopt"},
 }
 
 
@@ -561,7 +561,8 @@ def _library_build(args) -> int:
     from .library import build_library
     if Path(args.store).exists() and not Path(args.store).is_dir():
         raise ValueError(f"--store: {args.store!r} is a file; a library build is a directory")
-    terrains = [parse_terrain(t) for t in args.terrains]
+    from .terrain import parse_terrain as parse
+    terrains = [parse(t, name="--terrains") for t in args.terrains]
     lib = build_library(terrains, args.speeds, args.store, nodes=_parse_nodes(args.nodes), restarts=args.restarts,
                         speed_tol=args.speed_tol, walk_steps=args.walk_steps, workers=args.workers,
                         progress=not args.quiet, ipopt_options=parse_kv(args.ipopt, "--ipopt"),
@@ -579,9 +580,10 @@ def _library_show(args) -> int:
 
 
 def _library_pick(args) -> int:
-    lib = _load_library(args.library)
+    terrain = parse_terrain(args.terrain)
     out = _out_path(args.out)
-    e = lib.nearest(parse_terrain(args.terrain), args.speed)
+    lib = _load_library(args.library)
+    e = lib.nearest(terrain, args.speed)
     path = e.gait.save(out)
     print(f"{e.terrain} at {e.speed:g} m/s (COT of the motion {e.cot_motion:.4f}, walks {e.walks}); wrote {path}")
     return 0

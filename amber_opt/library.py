@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -45,14 +44,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .result import GaitResult, meta_array, read_meta
+from .result import GaitResult, read_meta, write_npz
 from .terrain import Flat, Ramp, Stairs, as_terrain, terrain_from_repr
 from .validation import check_number
 
 #: IPOPT options of a continuation solve over the build's (its guess is a solved neighbour).
-#: Empty: IPOPT's defaults. A small initial barrier (mu_init 1e-4, bound push 1e-6), which
-#: re-solves the same problem from its own optimum in tens of iterations, sent flat ground's
-#: best gait moved from 0.87 to 0.75 m/s to the iteration cap (docs/library.md)
+#: Empty: IPOPT's defaults. A small initial barrier and bound push, which re-solves the same
+#: problem from its own optimum quickly, stalls when the speed has changed
+#: (benchmarks/README.md, "The gait library")
 CONTINUATION_IPOPT: dict = {}
 #: the library file's format; another is refused
 LIBRARY_FORMAT = 1
@@ -209,8 +208,8 @@ class GaitLibrary:
         st, sv = self._axes_scale()
 
         def dist(e):
-            k2, v2 = terrain_coordinate(terrain_from_repr(e.terrain))
-            return math.hypot((v2 - val) / st, (e.speed - float(speed)) / sv) + (0 if k2 == kind else 1e6)
+            v2 = terrain_coordinate(terrain_from_repr(e.terrain))[1]
+            return math.hypot((v2 - val) / st, (e.speed - float(speed)) / sv)
         return min(pool, key=dist)
 
     def interpolate(self, terrain, speed: float, samples_per_domain: int = 50) -> LibraryReference:
@@ -241,10 +240,10 @@ class GaitLibrary:
                     merged[(a, b)] = merged.get((a, b), 0.0) + w
                 try:
                     ents = [(self.entry(by_kind[a], b), w) for (a, b), w in merged.items() if w > 0]
-                    if all(e.usable for e, _ in ents):
-                        corners = ents
-                except KeyError:
-                    corners = None
+                except KeyError:            # a corner not built
+                    ents = []
+                if ents and all(e.usable for e, _ in ents):
+                    corners = ents
         if corners is None:
             corners = [(self.nearest(terrain, speed), 1.0)]
         return _blend(corners, samples_per_domain)
@@ -267,10 +266,7 @@ class GaitLibrary:
             recs.append(rec)
         meta = dict(library_format=LIBRARY_FORMAT, terrains=self.terrains, speeds=self.speeds, params=self.params,
                     entries=recs)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, meta=meta_array(meta), **arrays)
-        os.replace(tmp, path)
-        return path
+        return write_npz(path, meta, arrays)
 
     @classmethod
     def load(cls, path) -> "GaitLibrary":
@@ -369,9 +365,9 @@ def _cell_path(store: Path, k: int) -> Path:
 def solve_task(params: dict, i: int):
     """One task of a build, in its worker: a cell solved by continuation from its parent's gait
     file (random restarts after it, where it fails), or from one random guess. A random start
-    solves the free-speed NLP first and then the cell's speed from that gait (from a random guess
-    the speed row alone kept flat ground at 0.9 m/s from converging in 1500 iterations, three
-    seeds of three). The best verified gait is walked. ``(i, (attempts, GaitResult or None,
+    solves the free-speed NLP first and then the cell's speed from that gait: from a random guess
+    the speed row alone rarely converges (benchmarks/README.md, "The gait library"). The best
+    verified gait is walked. ``(i, (attempts, GaitResult or None,
     walk fields), None)`` or ``(i, None, traceback)``."""
     from .solve import solve_gait
     from .verify import verify
@@ -429,8 +425,9 @@ def _cell_record(terrain: str, speed: float, results: list) -> tuple:
     verified gait of all (by COT of the motion), every attempt listed."""
     attempts = [a for r in results for a in r[0]]
     done = [(r[1], r[2]) for r in results if r[1] is not None]
+    errors = [a["error"] for a in attempts if a.get("error")]
     rec = dict(terrain=terrain, speed=speed, attempts=attempts, iterations=sum(a["iterations"] for a in attempts),
-               solve_time=sum(a["solve_time"] for a in attempts), error=None)
+               solve_time=sum(a["solve_time"] for a in attempts), error=errors[0] if errors else None)
     if not done:
         last = attempts[-1] if attempts else {}
         unverified = any(a.get("verified") is False for a in attempts)   # converged, failed verify
@@ -537,6 +534,7 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
                 done[k] = read_meta(z)["library_record"]
     bar = _bar(nt * ns, len(done)) if progress else None
     t0 = time.time()
+    lib = None
     for wave in continuation_plan(nt, ns, root_cell(terrains, speeds)):
         tasks, cell_of, pending, results = {}, {}, {}, {}
         for (i, j), parents in wave:
@@ -573,8 +571,6 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
             if pending[k]:
                 return
             rec, g = _cell_record(t["terrain"], t["speed"], results[k])
-            errors = [a.get("error") for a in rec["attempts"] if a.get("error")]
-            rec["error"] = errors[0] if errors else None
             _write_cell(store, k, rec, g)
             done[k] = rec
             if bar is not None:
@@ -582,35 +578,37 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
                 usable = sum(bool(r.get("verified")) for r in done.values())
                 bar.set_postfix_str(f"usable {usable}, {time.time() - t0:.0f} s")
         run_indices(run or solve_task, wave_params, sorted(cell_of), finish, executor=executor, workers=workers)
-        _assemble(store, terrains, speeds, index, params).save(store / "library.npz")
+        lib = _assemble(store, terrains, speeds, index, params)
+        lib.save(store / "library.npz")
     if bar is not None:
         bar.close()
-    lib = _assemble(store, terrains, speeds, index, params)
-    lib.save(store / "library.npz")
+    if lib is None:  # nothing left to solve
+        lib = _assemble(store, terrains, speeds, index, params)
+        lib.save(store / "library.npz")
     return lib
 
 
 def _write_cell(store: Path, k: int, rec: dict, g):
+    """A finished cell: its gait file with the record in the header, or the record alone."""
     path = _cell_path(store, k)
     if g is not None:
         g.save(path, extra=dict(library_record=rec))
-        return
-    tmp = path.with_name(path.name + ".part.npz")
-    np.savez(tmp, meta=meta_array(dict(library_record=rec)))
-    os.replace(tmp, path)
+    else:
+        write_npz(path, dict(library_record=rec))
 
 
 def _assemble(store: Path, terrains, speeds, index, params) -> GaitLibrary:
+    """The library of every cell file in the store, in grid order (each file read once)."""
     entries = []
-    for (i, j), k in sorted(index.items(), key=lambda kv: kv[1]):
+    for k in sorted(index.values()):
         p = _cell_path(store, k)
         if not p.exists():
             continue
         with np.load(p, allow_pickle=False) as z:
-            rec = read_meta(z)["library_record"]
-            has = "q" in z.files
-        gait = GaitResult.load(p) if has else None
-        entries.append(LibraryEntry(**rec, gait=gait))
+            meta = read_meta(z)
+            arrays = {n: z[n] for n in z.files if n != "meta"}
+        gait = GaitResult.from_parts(meta, arrays, f"library cell {str(p)!r}") if "q" in arrays else None
+        entries.append(LibraryEntry(**meta["library_record"], gait=gait))
     return GaitLibrary(terrains, speeds, entries, params)
 
 

@@ -19,6 +19,16 @@ def meta_array(meta: dict) -> np.ndarray:
     return np.frombuffer(json.dumps(meta, default=_json_default).encode("utf-8"), dtype=np.uint8)
 
 
+def write_npz(path, meta: dict, arrays: dict | None = None) -> Path:
+    """Write ``path`` (.npz) atomically: the JSON header ``meta`` and ``arrays``, through a
+    temporary file replaced in one step, so a reader never sees a torn file."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, meta=meta_array(meta), **(arrays or {}))
+    tmp.replace(path)
+    return path
+
+
 def read_meta(z) -> dict:
     """The JSON header of an open .npz (UTF-8 bytes, or a numpy string in the oldest files)."""
     m = z["meta"]
@@ -83,10 +93,7 @@ class GaitResult:
         arrays = self.arrays() if trajectories else {}
         if not path.parent.is_dir():
             raise FileNotFoundError(f"path: directory {str(path.parent)!r} does not exist (saving {str(path)!r})")
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, meta=meta_array(meta), **arrays)
-        tmp.replace(path)
-        return path
+        return write_npz(path, meta, arrays)
 
     @classmethod
     def load(cls, path) -> "GaitResult":

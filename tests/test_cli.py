@@ -148,6 +148,10 @@ def test_table2_preset_and_simulate(tmp_path):
     (["solve", "--speed", "0.5", "--speed-tol", "0.6"], "speed_tol: expected a speed band in [0, 0.5)"),
     (["sweep", "--speed", "0.5", "--set", "speed=0.6", "--store", "/tmp/amber_opt_bad_sweep"],
      "--speed: speed is also given in --set"),
+    (["library", "pick", "README.md", "--terrain", "moon", "--speed", "1"], "--terrain:"),
+    (["library", "build", "--terrains", "flat", "moon", "--speeds", "1", "--store", "/tmp/amber_opt_bad_lib"],
+     "--terrains:"),
+    (["library", "show", "README.md"], "library: 'README.md' is not a gait library"),
 ])
 def test_bad_input_exit_2(args, word):
     r = run(*args)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..result import meta_array, read_meta
+from ..result import read_meta, write_npz
 
 #: the store's format (sweep.json and run files); a store of another format is refused
 STORE_FORMAT = 1
@@ -122,6 +122,4 @@ def write_run(store: Path, rec: dict, g, params: dict, keep_trajectories: bool =
     if g is not None:
         g.save(path, extra=extra, trajectories=g.success and keep_trajectories)
         return
-    tmp = path.with_name(path.name + ".part.npz")
-    np.savez(tmp, meta=meta_array(extra))
-    os.replace(tmp, path)
+    write_npz(path, extra)

@@ -31,7 +31,8 @@ to ``store/cells/`` (a GaitResult file with the entry's record in its header), a
 called again with the same grid and settings solves only the missing cells; one with other
 settings is refused. After every wave the whole library is written to ``store/library.npz``, one
 file with the build's parameters, the machine, the versions and every entry (record and gait),
-which :meth:`GaitLibrary.load` reads alone.
+which :meth:`GaitLibrary.load` reads alone. A store holding only that file (the cells are
+working files a repository need not keep) resumes from it: its entries become the cells again.
 """
 from __future__ import annotations
 
@@ -517,6 +518,8 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
     store.mkdir(parents=True, exist_ok=True)
     (store / "cells").mkdir(exist_ok=True)
     man = store / "build.json"
+    if not man.exists() and (store / "library.npz").exists():
+        _restore_cells(store, params)
     if man.exists():
         have = json.loads(man.read_text())
         diff = [k for k in params if k != "made_by" and have.get(k) != params[k]]
@@ -586,6 +589,23 @@ def build_library(terrains, speeds, store, nodes=(21, 21, 21, 5), restarts: int 
         lib = _assemble(store, terrains, speeds, index, params)
         lib.save(store / "library.npz")
     return lib
+
+
+def _restore_cells(store: Path, params: dict):
+    """A store holding only its ``library.npz`` (the one file a repository keeps of a build) is
+    resumed from it: each entry is written back as its cell and the build's parameters as
+    ``build.json``, after the same identity check a ``build.json`` gets."""
+    lib = GaitLibrary.load(store / "library.npz")
+    diff = [k for k in params if k != "made_by" and lib.params.get(k) != params[k]]
+    if diff:
+        raise ValueError(f"store: {str(store)!r} holds a library built with other {', '.join(diff)}; "
+                         "use another store")
+    ns = len(lib.speeds)
+    for e in lib.entries:
+        k = lib.terrains.index(e.terrain) * ns + lib.speeds.index(e.speed)
+        if not _cell_path(store, k).exists():
+            _write_cell(store, k, e.record(), e.gait)
+    (store / "build.json").write_text(json.dumps(lib.params, indent=1))
 
 
 def _write_cell(store: Path, k: int, rec: dict, g):

@@ -88,6 +88,20 @@ def test_build_continues_from_neighbours_resumes_and_writes_one_file(tmp_path, g
     with ThreadPoolExecutor(2) as ex:
         build_library(TERRAINS, SPEEDS, tmp_path / "lib", executor=ex, run=again, progress=False, walk_steps=0)
     assert again.calls == []
+    # a store holding only its library.npz (as a repository keeps it) resumes from that file
+    import shutil
+    shutil.rmtree(tmp_path / "lib" / "cells")
+    (tmp_path / "lib" / "build.json").unlink()
+    again = FakeSolve(gait)
+    with ThreadPoolExecutor(2) as ex:
+        back2 = build_library(TERRAINS, SPEEDS, tmp_path / "lib", executor=ex, run=again, progress=False,
+                              walk_steps=0)
+    assert again.calls == [] and len(list((tmp_path / "lib" / "cells").iterdir())) == 9
+    assert [e.record() for e in back2.entries] == [e.record() for e in lib.entries]
+    shutil.rmtree(tmp_path / "lib" / "cells")
+    (tmp_path / "lib" / "build.json").unlink()
+    with pytest.raises(ValueError, match="restarts"):
+        build_library(TERRAINS, SPEEDS, tmp_path / "lib", run=again, progress=False, walk_steps=0, restarts=2)
     with pytest.raises(ValueError, match="speeds"):
         build_library(TERRAINS, [0.6, 0.9], tmp_path / "lib", run=again, progress=False, walk_steps=0)
     assert "Maximum_Iterations_Exceeded" in back.table()

@@ -11,12 +11,14 @@ from ._version import __version__
 
 __all__ = ["RobotModel", "Relabel", "load_amber3", "NodeTerms", "__version__"]
 
-from .terrain import Flat, Ramp, Stairs, Terrain  # noqa: E402
+from .terrain import Course, Flat, Ramp, Stairs, Terrain  # noqa: E402
 from .nlp import GaitNLP  # noqa: E402
 from .solve import GaitResult, solve_gait  # noqa: E402
+from .transition import solve_transition  # noqa: E402
 from .verify import verify  # noqa: E402
 
-__all__ += ["Flat", "Ramp", "Stairs", "Terrain", "GaitNLP", "GaitResult", "solve_gait", "verify"]
+__all__ += ["Flat", "Ramp", "Stairs", "Course", "Terrain", "GaitNLP", "GaitResult", "solve_gait", "solve_transition",
+            "verify"]
 from .sweep import SweepResult, load_sweep, sweep  # noqa: E402
 
 __all__ += ["sweep", "SweepResult", "load_sweep"]
@@ -27,6 +29,6 @@ def __getattr__(name):
     import importlib
     if name in ("plots", "sim", "export", "study"):
         return importlib.import_module(f".{name}", __name__)
-    if name in ("simulate", "SimulationResult", "check_agreement"):  # MuJoCo loads on first use
+    if name in ("simulate", "SimulationResult", "check_agreement", "simulate_course"):  # MuJoCo loads on first use
         return getattr(importlib.import_module(".sim", __name__), name)
     raise AttributeError(f"module 'amber_opt' has no attribute {name!r}")

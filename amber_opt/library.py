@@ -249,6 +249,27 @@ class GaitLibrary:
             corners = [(self.nearest(terrain, speed), 1.0)]
         return _blend(corners, samples_per_domain)
 
+    def course(self, spec, speed: float) -> list:
+        """The sections of a course (:func:`amber_opt.sim.course.plan_course`) from
+        ``spec``, a list of ``(terrain, steps)``: for each, the usable entry of exactly that
+        terrain nearest ``speed`` (a course's ground is laid out of its gaits' terrains, so a
+        neighbouring terrain will not do); returns ``[(name, gait, steps)]``."""
+        check_number("speed", speed, lo=0, lo_open=True, unit="m/s", what="a speed")
+        out = []
+        for k, item in enumerate(spec):
+            try:
+                terrain, steps = item
+            except (TypeError, ValueError):
+                raise ValueError(f"spec[{k}]: expected (terrain, steps), got {item!r}") from None
+            key = repr(as_terrain(terrain))
+            cands = [e for e in self.usable() if e.terrain == key]
+            if not cands:
+                raise ValueError(f"spec[{k}]: the library has no usable entry on {key} "
+                                 f"(its terrains: {', '.join(self.terrains)})")
+            e = min(cands, key=lambda e: abs(e.speed - float(speed)))
+            out.append((f"{key} at {e.speed:g} m/s", e.gait, steps))
+        return out
+
     # ----------------------------------------------------------------- persistence
     def save(self, path) -> Path:
         """Write the library to one ``.npz`` (atomically): the build's parameters and every

@@ -94,6 +94,9 @@ class MotionReport:
     where: str = ""
     sim_where: str = ""
     sub: int = MOTION_SUBINTERVALS
+    #: kinetic energy at the last node less that at the first (J): 0 for a periodic step (the
+    #: relabelling keeps it), the change a step between two gaits makes
+    dk: float = 0.0
 
     @property
     def sim_cot(self) -> float:
@@ -121,7 +124,7 @@ class MotionReport:
                     node_positive_work=self.node_positive_work, node_negative_work=self.node_negative_work,
                     sim_q_gap=self.sim_q_gap, sim_v_gap=self.sim_v_gap, sim_energy=self.sim_energy,
                     sim_cot=self.sim_cot, torque_excess=self.torque_excess, cone_excess=self.cone_excess,
-                    where=self.where, sim_where=self.sim_where, sub=self.sub)
+                    where=self.where, sim_where=self.sim_where, sub=self.sub, dk=self.dk)
 
 
 def analyse_motion(gait, robot=None, sub: int = MOTION_SUBINTERVALS, sim_steps: int = SIM_STEPS,
@@ -223,7 +226,8 @@ def analyse_motion(gait, robot=None, sub: int = MOTION_SUBINTERVALS, sim_steps: 
         residual=res_all, residual_joints=res_j, velocity_defect=vdef,
         node_energy=nodal["abs"], node_positive_work=nodal["positive"], node_negative_work=nodal["negative"],
         sim_q_gap=sim["q_gap"], sim_v_gap=sim["v_gap"], sim_energy=sim["energy"], where=where,
-        sim_where=sim["where"], torque_excess=max(tq_excess, 0.0), cone_excess=max(cone_excess, 0.0), sub=sub)
+        sim_where=sim["where"], torque_excess=max(tq_excess, 0.0), cone_excess=max(cone_excess, 0.0), sub=sub,
+        dk=kinetic(len(q) - 1) - kinetic(0))
 
 
 def constrained_acceleration(model, data, fids, q, v, tau):

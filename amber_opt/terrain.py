@@ -59,6 +59,21 @@ class Terrain:
         h = self.height(np.linspace(x0, x1, 401))
         return float(h.min()), float(h.max())
 
+    def segments(self, x0: float, x1: float) -> list:
+        """The real surface over [x0, x1] as straight pieces ``(xa, za, xb, zb)`` in order (a
+        planar terrain: one; a staircase: its treads, Eq. 17's literal profile), for a course
+        laid out of terrains (:class:`Course`) and the simulator's geometry."""
+        if not self.planar:
+            raise NotImplementedError(f"{self!r}: no straight pieces")
+        za, zb = self.height(np.array([x0, x1]))
+        return [(float(x0), float(za), float(x1), float(zb))]
+
+    @property
+    def riser_height(self) -> float:
+        """The largest riser (m, >= 0): a smooth profile may sit ``exp(-7)`` of it below the
+        real corner (``verify`` allows for it)."""
+        return 0.0
+
     def frame(self):
         """(t, n): the contact frame's tangent and normal, world (x, z)."""
         c, s = math.cos(self.angle), math.sin(self.angle)
@@ -285,6 +300,21 @@ class Stairs(Terrain):
         e = self.back + j * self.w
         return e[(e >= lo) & (e <= hi)]
 
+    def segments(self, x0, x1):
+        """The treads over [x0, x1] (the literal profile), ``(xa, z, xb, z)`` each."""
+        if self.h == 0:
+            return [(float(x0), 0.0, float(x1), 0.0)]
+        cuts = np.r_[x0, self.edges(x0, x1)[(self.edges(x0, x1) > x0) & (self.edges(x0, x1) < x1)], x1]
+        out = []
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            z = self.h * float(self.tread(0.5 * (a + b)))
+            out.append((float(a), z, float(b), z))
+        return out
+
+    @property
+    def riser_height(self):
+        return abs(float(self.h))
+
     def literal(self) -> "Stairs":
         """The same staircase with Eq. 17's step profile (the real geometry)."""
         import dataclasses
@@ -342,6 +372,129 @@ class Stairs(Terrain):
         return f"Stairs({', '.join(args)})"
 
 
+@dataclass(frozen=True)
+class Course(Terrain):
+    """Terrains one after another: a surface of straight pieces ``(xa, za, xb, zb)``, in order
+    and touching in x (``xb`` of one is ``xa`` of the next; z may jump there, a riser), the end
+    pieces continued beyond the course's ends.
+
+    With ``sharpness`` 0 (the default) the surface is the pieces themselves: the geometry
+    :func:`amber_opt.sim.course.plan_course` lays out and the simulator builds. With
+    ``sharpness`` s > 0 it is smooth, for the NLP (a transition step solved on the course's
+    surface, :mod:`amber_opt.transition`): written as the first piece's line plus, at each
+    junction x_k, the slope change times ``s softplus((x - x_k) / s)`` and the jump times a
+    logistic of width s placed ``7 s`` on the lower side of the riser (as a smooth staircase,
+    :class:`Stairs`, so that the smooth surface contains the real riser). ``literal()`` is the
+    pieces. The contact frame the NLP uses is the first piece's (``angle``); ``normal`` and
+    ``tangent`` are per point.
+    """
+
+    pieces: tuple = ()
+    sharpness: float = 0.0
+
+    def __post_init__(self):
+        try:
+            p = np.asarray(self.pieces, float)
+        except (TypeError, ValueError):
+            raise ValueError(f"pieces: expected (xa, za, xb, zb) tuples, got {self.pieces!r}") from None
+        if p.ndim != 2 or p.shape[1] != 4 or len(p) == 0 or not np.all(np.isfinite(p)):
+            raise ValueError(f"pieces: expected at least one finite (xa, za, xb, zb), got {self.pieces!r}")
+        if np.any(p[:, 2] <= p[:, 0]) or np.any(np.abs(p[1:, 0] - p[:-1, 2]) > 1e-9):
+            raise ValueError("pieces: each must end (xb > xa) where the next begins")
+        sh = self.sharpness
+        if isinstance(sh, bool) or not isinstance(sh, (int, float)) or not 0 <= sh <= 0.05:
+            raise ValueError(f"sharpness: expected a width in [0, 0.05] m, got {sh!r}")
+        object.__setattr__(self, "pieces", tuple(tuple(float(v) for v in row) for row in p))
+        object.__setattr__(self, "sharpness", float(sh))
+
+    planar = False
+
+    @property
+    def riser_height(self):
+        p, m = self._lines()
+        jumps = p[1:, 1] - (p[:-1, 1] + m[:-1] * (p[1:, 0] - p[:-1, 0]))
+        return float(np.abs(jumps).max(initial=0.0))
+
+    def literal(self) -> "Course":
+        """The pieces themselves (sharpness 0)."""
+        import dataclasses
+        return dataclasses.replace(self, sharpness=0.0)
+
+    def _lines(self):
+        p = np.asarray(self.pieces)
+        slope = (p[:, 3] - p[:, 1]) / (p[:, 2] - p[:, 0])
+        return p, slope
+
+    def _profile(self, px):
+        """(height, slope) at px."""
+        px = np.asarray(px, float)
+        p, m = self._lines()
+        if self.sharpness == 0:
+            i = np.clip(np.searchsorted(p[:, 0], px, side="right") - 1, 0, len(p) - 1)
+            return p[i, 1] + m[i] * (px - p[i, 0]), m[i] + 0.0 * px
+        s = self.sharpness
+        h = p[0, 1] + m[0] * (px - p[0, 0])
+        dh = np.full_like(px, m[0])
+        for k in range(1, len(p)):
+            xk = p[k, 0]
+            jump = p[k, 1] - (p[k - 1, 1] + m[k - 1] * (xk - p[k - 1, 0]))
+            dm = m[k] - m[k - 1]
+            z = (px - xk) / s
+            h = h + dm * s * np.logaddexp(0.0, z)
+            dh = dh + dm * _logistic(z)
+            if jump != 0:
+                zc = (px - (xk - math.copysign(SMOOTH_OFFSET * s, jump))) / s
+                sig = _logistic(zc)
+                h = h + jump * sig
+                dh = dh + jump * sig * (1 - sig) / s
+        return h, dh
+
+    def height(self, px):
+        return self._profile(px)[0]
+
+    def height_range(self, x0, x1):
+        xs = [x for x in np.asarray(self.pieces)[:, [0, 2]].ravel() if x0 < x < x1]
+        h = np.r_[self.height(np.linspace(x0, x1, 401)), self.height(np.asarray(xs) - 1e-9),
+                  self.height(np.asarray(xs))]
+        return float(h.min()), float(h.max())
+
+    def distance(self, px, pz):
+        return np.asarray(pz, float) - self._profile(px)[0]
+
+    def distance_grad(self, px, pz):
+        slope = np.broadcast_to(self._profile(px)[1], np.shape(px)).astype(float)
+        return -slope, np.ones_like(slope)
+
+    def segments(self, x0, x1):
+        out = []
+        last = len(self.pieces) - 1
+        for k, (xa, za, xb, zb) in enumerate(self.pieces):
+            a = x0 if k == 0 else max(xa, x0)   # the end pieces continue beyond the course
+            b = x1 if k == last else min(xb, x1)
+            if b > a:
+                slope = (zb - za) / (xb - xa)
+                out.append((float(a), za + slope * (a - xa), float(b), za + slope * (b - xa)))
+        return out
+
+    def tangent(self, px, pz=None):
+        s = np.asarray(self._profile(px)[1], float)
+        n = np.hypot(1.0, s)
+        return np.stack([1.0 / n, s / n], -1)
+
+    def normal(self, px, pz=None):
+        t = self.tangent(px)
+        return np.stack([-t[..., 1], t[..., 0]], -1)
+
+    @property
+    def angle(self):
+        xa, za, xb, zb = self.pieces[0]
+        return math.atan2(zb - za, xb - xa)
+
+    def __repr__(self):
+        extra = f", sharpness={self.sharpness!r}" if self.sharpness else ""
+        return f"Course({self.pieces!r}{extra})"
+
+
 def parse_terrain(text: str, name: str = "terrain") -> Terrain:
     """A terrain from the command-line spelling.
 
@@ -395,7 +548,7 @@ def terrain_from_repr(text: str) -> Terrain:
     ``"Ramp(0.1)"``, ``"Stairs(0.08, w=0.5, profile='literal')"``: a call of one of this
     module's terrain classes with literal arguments, parsed (nothing is evaluated)."""
     import ast
-    classes = {c.__name__: c for c in (Flat, Ramp, Stairs)}
+    classes = {c.__name__: c for c in (Flat, Ramp, Stairs, Course)}
     try:
         node = ast.parse(str(text).strip(), mode="eval").body
         if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in classes):

@@ -16,7 +16,9 @@ own residual vector):
   tread heights at the samples may still cut a riser's corner;
 * normal forces >= 0 and inside the friction cone;
 * periodicity: ``R q_start`` vs ``q_end`` (x excluded, terrain rise
-  removed), and velocities through the transition map;
+  removed), and velocities through the transition map; for a step between
+  two gaits (``boundary`` in its settings) instead its first and last states
+  against the ones it joins;
 * COT recomputed: the cost's quadrature of |u_i v_i| (Eq. 10, or the
   finer rule of ``power_subintervals``), divided by m g d with d the COM
   travel, vs the reported COT.
@@ -34,7 +36,8 @@ interval), so that a gait cannot pass by what it does at its nodes alone:
 * energy bound: the positive actuator work covers the rise (m g dz) on an
   ascent; the negative work and the impact losses absorb the fall
   (m g |dz|) on a descent; for the reported (quadrature) figures and the
-  motion's;
+  motion's; a step between two gaits adds its change of kinetic energy to
+  the rise;
 * torque limit and friction cone between nodes: the torques' and contact
   forces' quadratics stay within the torque limit and the cone (to a share
   of the torque bound and of the weight);
@@ -168,13 +171,23 @@ def verify(gait, robot=None, samples: int = 8, dynamics_tol: float = 1e-6, penet
     cone = float(max(0.0, (np.abs(Ft) - mu * Fn).max()))
     checks.append(Check("negative normal force", neg, 1e-6, neg <= 1e-6, "N"))
     checks.append(Check("friction cone excess", cone, 1e-6, cone <= 1e-6, "N"))
-    # periodicity (configuration, x excluded, rise removed)
-    R = robot.relabel
     q0, q1 = gait.q[0], gait.q[-1]
-    dq = R.q(q0) - q1
-    dq[1] += terrain.step_slope * (q1[0] - q0[0]) + terrain.step_height
-    per = float(np.abs(dq[1:]).max())
-    checks.append(Check("periodicity (q)", per, periodic_tol, per <= periodic_tol, ""))
+    if s.get("boundary") is None:
+        # periodicity (configuration, x excluded, rise removed)
+        R = robot.relabel
+        dq = R.q(q0) - q1
+        dq[1] += terrain.step_slope * (q1[0] - q0[0]) + terrain.step_height
+        per = float(np.abs(dq[1:]).max())
+        checks.append(Check("periodicity (q)", per, periodic_tol, per <= periodic_tol, ""))
+    else:
+        # a step between two gaits: its first and last states against the ones it joins
+        b, nq = s["boundary"], robot.nq
+        gap0 = np.abs(np.r_[q0, gait.v[0]] - np.asarray(b["start"], float))[1:]  # x: the anchor's
+        gap1 = np.abs(np.r_[q1, gait.v[-1]] - np.asarray(b["end"], float))
+        gap = float(max(gap0.max(), gap1.max()))
+        lim = float(s.get("boundary_band", 1e-3)) + periodic_tol
+        where = "start" if gap0.max() >= gap1.max() else "end"
+        checks.append(Check("boundary states", gap, lim, gap <= lim, f"({where}; nq={nq})"))
     # COT recomputed by Simpson's rule on |u v|
     energy = mechanical_energy(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes,
                                a_act=gait.a[:, robot.actuated], sub=int(s.get("power_subintervals", 2)))
@@ -205,7 +218,7 @@ def _motion_checks(gait, robot, cot_rtol, residual_share, energy_rtol, sim_gap_t
     # the bounds, on the reported figures (the cost's quadrature) and on the motion
     reported = power_integrals(gait.u, gait.v[:, robot.actuated], gait.dt, gait.nodes,
                                a_act=gait.a[:, robot.actuated], sub=int(gait.settings.get("power_subintervals", 2)))
-    rise = m.weight * m.dz
+    rise = m.weight * m.dz + m.dk   # what the step must supply: the rise, and a gain in speed (dk, 0 if periodic)
     short = 0.0
     for pos, neg in ((reported["positive"], reported["negative"]), (m.positive_work, m.negative_work)):
         short = max(short, rise - pos, -rise - (neg + m.impact_loss))
@@ -248,5 +261,5 @@ def _riser_check(gait, robot, terrain, starts, tol, samples=32, sole=9):
                         worst = float(-phi[i])
                         where = f"{robot.contact_frames[c1]}-{robot.contact_frames[c2]} sole at {b[i, 0]:.1f} in D{n + 1} near node {j}"
     # the smooth profile may sit exp(-7)|h| below the literal one on a tread
-    lim = tol + 1e-3 * abs(getattr(terrain, "h", 0.0))
+    lim = tol + 1e-3 * terrain.riser_height
     return Check("riser clearance", worst, lim, worst <= lim, f"m ({where or 'literal steps'})")

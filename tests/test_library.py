@@ -151,6 +151,19 @@ def test_nearest_and_interpolation(gait):
             lib.nearest(Flat(), bad)
 
 
+def test_course_sections_take_the_exact_terrain_nearest_the_speed(gait):
+    lib = _library(gait)
+    secs = lib.course([(Flat(), 3), (Ramp(0.1), 2), (Flat(), 1)], 0.9)
+    assert [(n, s) for n, _, s in secs] == [("Flat() at 1 m/s", 3), ("Ramp(0.1) at 1 m/s", 2), ("Flat() at 1 m/s", 1)]
+    assert secs[1][1] is lib.entry(Ramp(0.1), 1.0).gait
+    lib.entries[3].verified = False                                              # Ramp(0.1) at 1.0 unusable
+    assert lib.course([(Ramp(0.1), 1)], 0.9)[0][1] is lib.entry(Ramp(0.1), 0.6).gait
+    with pytest.raises(ValueError, match=r"spec\[0\]: the library has no usable entry on Ramp\(0.05\)"):
+        lib.course([(Ramp(0.05), 2)], 0.9)                                   # a neighbouring terrain will not do
+    with pytest.raises(ValueError, match=r"spec\[0\]"):
+        lib.course([Flat()], 0.9)
+
+
 @pytest.mark.parametrize("kw,field", [(dict(speeds=[]), "speeds"), (dict(speeds=[0.5, -0.1]), "speeds"),
                                       (dict(speeds=[0.5, 0.5]), "speeds"), (dict(terrains=[]), "terrains"),
                                       (dict(restarts=0), "restarts"), (dict(speed=0.5), "speed"),

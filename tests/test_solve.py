@@ -58,8 +58,12 @@ def test_save_load_roundtrip(gait, tmp_path):
 
 @pytest.mark.slow
 def test_warm_start(gait):
+    """A warm start from a converged gait converges to a gait no dearer than it. (Not in fewer
+    iterations: IPOPT restarts without the multipliers and with a fresh L-BFGS memory, and from
+    the fixture's optimum it walks to another, cheaper one: measured 209 iterations against the
+    cold solve's 197, COT 0.117 -> 0.087, benchmarks/README.md, "Warm starts".)"""
     g2 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST)
-    assert g2.success and g2.iterations < gait.iterations
+    assert g2.success and g2.cot <= 1.01 * gait.cot
     g3 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait.x, ipopt_options=dict(max_iter=3))
     assert g3.seed is None
 

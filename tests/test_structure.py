@@ -115,7 +115,7 @@ LAYERS = [
     {"paper", "validation", "terrain", "hybrid", "hermite_simpson", "_version", "machine"},
     {"model", "amber3", "terms", "batch"},
     {"nlp"},
-    {"ipopt", "result", "motion", "verify", "solve", "presets"},
+    {"ipopt", "result", "motion", "verify", "solve", "presets", "transition"},
     {"sim", "plots", "export"},
     {"experiments", "sweep", "study", "library"},
     {"cli", "__init__", "__main__"},

@@ -66,7 +66,8 @@ def make_blocks(L, robot, s, masks, terrain, frame, seq, index1: bool) -> list:
     for n in range(len(seq)):                                                    # Eqs. 7-8
         periodic = seq.transitions[n].relabel
         perm = r.relabel.q_perm if periodic else np.arange(r.nq)
-        blocks.append(Transition(L, n, seq.next_domain(n), perm, L.impulse_points[n], mk, ter, t, nvec, periodic))
+        blocks.append(Transition(L, n, seq.next_domain(n), perm, L.impulse_points[n], mk, ter, t, nvec, periodic,
+                                 open_end=periodic and s.boundary is not None))
     blocks.append(Anchor(L, r.contact_frames.index(s.anchor), mk))               # the origin
     if s.speed is not None:                                                      # speed as a parameter
         blocks.append(Speed(L, s.speed, s.speed_tol))

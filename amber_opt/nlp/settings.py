@@ -5,6 +5,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..validation import check_bool, check_choice, check_number
 
 TRANSCRIPTIONS = ("endpoint", "literal", "index1")
@@ -112,6 +114,12 @@ class Settings:
     speed, speed_tol : float or None, float
         The step's average speed d / T held within ``speed +- speed_tol`` (m/s; an equality at
         ``speed_tol`` 0); None leaves the speed free (the paper's NLP).
+    boundary, boundary_band : dict or None, float
+        A step between two gaits instead of a periodic one (:mod:`amber_opt.transition`):
+        ``{"start": q + v, "end": q + v}`` (lists of nq + nv numbers), the state at the first
+        node (x excepted: the anchor places it) and at the last, each held within
+        ``boundary_band`` (m, rad, m/s, rad/s) of them; Eq. 8's periodic rows are left out (the
+        COM travel row stays). None: the periodic step.
     """
 
     mu: float = 0.6
@@ -164,6 +172,8 @@ class Settings:
     refine_tol: float = 1e-5
     speed: float | None = None
     speed_tol: float = 0.0
+    boundary: dict | None = None
+    boundary_band: float = 1e-3
 
     @classmethod
     def from_kwargs(cls, **kw) -> "Settings":
@@ -249,6 +259,20 @@ class Settings:
             unit="m/s (within base_speed)", what="a speed")
         num("speed_tol", self.speed_tol, lo=0, hi=self.speed, hi_open=self.speed is not None,
             unit="m/s (below speed)", what="a speed band")
+        num("boundary_band", self.boundary_band, lo=0, hi=0.1, lo_open=True, unit="m, rad, m/s, rad/s",
+            what="a band")
+        if self.boundary is not None:
+            b = self.boundary
+            ok = isinstance(b, dict) and set(b) == {"start", "end"}
+            try:
+                ok = ok and all(np.all(np.isfinite(np.asarray(b[k], float))) and np.ndim(b[k]) == 1
+                                for k in ("start", "end"))
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ValueError("boundary: expected None or {'start': q + v, 'end': q + v} (lists of numbers), got "
+                                 f"{str(b)[:80]!r}")
+            self.boundary = {k: [float(v) for v in b[k]] for k in ("start", "end")}
         if self.d_min >= self.travel_max:
             raise ValueError(f"d_min: must be below travel_max={self.travel_max}, got {self.d_min!r}")
 

@@ -135,7 +135,27 @@ def variable_bounds(L, robot, terrain, s, sched, seq) -> VariableBounds:
     run = terrain.step_run
     d_lower = s.d_min if run is None else min(s.d_min, 0.9 * run)
     lb[L.d_idx], ub[L.d_idx] = d_lower, s.travel_max
+    if s.boundary is not None:
+        _boundary_bounds(L, s, lb, ub)
     return VariableBounds(lb=lb, ub=ub, umax=umax, vmax=vmax, d_lower=d_lower)
+
+
+def _boundary_bounds(L, s, lb, ub):
+    """A step between two gaits (``Settings.boundary``): the first node's state (x excepted,
+    the anchor places it) and the last node's held within ``boundary_band`` of the given ones."""
+    nq, nv = L.nq, L.nv
+    for key, g, skip in (("start", L.domain_nodes[0][0], 1), ("end", L.domain_nodes[-1][-1], 0)):
+        target = np.asarray(s.boundary[key], float)
+        if target.shape != (nq + nv,):
+            raise ValueError(f"boundary: {key!r} needs nq + nv = {nq + nv} numbers (q then v), got {target.size}")
+        cols = np.r_[L.node_off[g] + L.sl_q.start + np.arange(skip, nq), L.node_off[g] + L.sl_v.start + np.arange(nv)]
+        tgt = np.r_[target[skip:nq], target[nq:]]
+        lo, hi = np.maximum(lb[cols], tgt - s.boundary_band), np.minimum(ub[cols], tgt + s.boundary_band)
+        if np.any(lo > hi):
+            k = int(np.argmax(lo - hi))
+            raise ValueError(f"boundary: {key!r} state component {k} ({tgt[k]:.4g}) lies outside the other "
+                             f"bounds of its variable [{lb[cols][k]:.4g}, {ub[cols][k]:.4g}]")
+        lb[cols], ub[cols] = lo, hi
 
 
 def variable_scale(L, weight) -> np.ndarray:

@@ -15,6 +15,9 @@
   controller and optional disturbances; returns a :class:`SimulationResult`.
 * :func:`fall_cause`: why a run fell, the first anomaly before the fall
   (early touchdown, heel only, saturation, stall, rolled back, torso).
+* :func:`simulate_course`: a course of sections (flat, a ramp, stairs...) walked in one
+  simulation, each with its own gait, the steps between them solved
+  (:mod:`amber_opt.sim.course`).
 
 Controllers are callables ``u = controller(t, q, v, ctx)`` (``ctx`` holds the
 gait, the reference and the robot), see :class:`PDController` (the baseline:
@@ -33,6 +36,7 @@ than a foot within 2 cm of the ground.
 """
 from .agreement import check_agreement
 from .controllers import OutputController, PDController
+from .course import CoursePlan, CourseResult, plan_course, simulate_course
 from .diagnose import CAUSES, FallDiagnosis, fall_cause
 from .loop import FALL_HIP_FRACTION, SimulationResult, simulate
 from .mujoco_model import SIM_DEFAULTS, ModelMismatch, build_mujoco
@@ -40,4 +44,4 @@ from .reference import Reference
 
 __all__ = ["SIM_DEFAULTS", "FALL_HIP_FRACTION", "ModelMismatch", "build_mujoco", "check_agreement", "Reference",
            "PDController", "OutputController", "SimulationResult", "simulate", "fall_cause", "FallDiagnosis",
-           "CAUSES"]
+           "CAUSES", "CoursePlan", "CourseResult", "plan_course", "simulate_course"]

@@ -118,15 +118,14 @@ class OutputController:
         import pinocchio as pin
         ref, r = ctx["ref"], ctx["robot"]
         st = ctx.setdefault("ctrl_state", {})
-        prog = q[0] - ref.g.q[0, 0]
-        if ref.dx > 0:
-            step = max(int(prog // ref.dx), st.get("step", 0))  # never step back
-            tau = ref.tau_of_progress(prog - step * ref.dx)
+        if ref.moves:
+            step = max(ref.step_at(q[0]), st.get("step", 0))  # never step back
+            tau = ref.tau_of_progress(q[0] - ref.hip_start(step), step)
             if self.min_phase_rate > 0 and step == st.get("step") and "tau" in st:
                 # the phase never stalls: at least min_phase_rate x the clock since the last call
                 tau = max(tau, st["tau"] + self.min_phase_rate * (t - st["t"]))
-                if tau > ref.T:  # the clock carried the phase past the step's end
-                    step, tau = step + 1, tau - ref.T
+                if tau > ref.duration(step):  # the clock carried the phase past the step's end
+                    step, tau = step + 1, tau - ref.duration(step)
         else:
             step = int(t // ref.T)
             tau = t - step * ref.T
@@ -146,7 +145,7 @@ class OutputController:
             fid = r.contact_frame_ids[c]
             Jall[c] = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
             ball[c] = -pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).linear[[0, 2]]
-        nvec = ctx.setdefault("normal", ref.g.terrain.frame()[1])
+        nvec = ref.normal(step)
         B = np.zeros((nv, nu)); B[act, np.arange(nu)] = 1.0
         # tasks: rows over [a, u] (forces are free), then the pins' forces
         sel = [2] + list(act)

@@ -62,7 +62,7 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
     **settings
         Simulation settings (``SIM_DEFAULTS``: timestep, solref, solimp, radius, ...).
     """
-    mujoco = import_mujoco()
+    import_mujoco()
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps: expected an integer >= 1, got {steps!r}")
     robot = robot if robot is not None else gait.robot()
@@ -85,25 +85,38 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
         agreement = check_agreement(gait, robot, build_mujoco(robot, gait.terrain, mu, span, **settings))
     M = build_mujoco(robot, gait.terrain, mu, span, roughness=dist.get("roughness"),
                      torso_mass_scale=float(dist.get("mass", 1.0)), **settings)
+    T_end = max_time if max_time is not None else (steps + 1.5) * ref.T * 2.0
+    run = closed_loop(M, robot, ref, gait.terrain, gait.q[0], gait.v[0], steps, controller, T_end, st,
+                      push=dist.get("push"), record_every=record_every)
+    return SimulationResult(**run.pop("result"), agreement=agreement,
+                            settings=dict(st, mu=mu, disturbance=dist, controller=repr(run["controller"])))
+
+
+def closed_loop(M, robot, ref, terrain, q0, v0, steps, controller, T_end, st, push=None, record_every=4) -> dict:
+    """The control loop shared by :func:`simulate` and a course: from (q0, v0) in the MuJoCo
+    model ``M``, ``controller`` tracks ``ref`` (a :class:`Reference` or a course's) until
+    ``steps`` heel strikes, a fall (on ``terrain``) or ``T_end``. Returns dict(result=the
+    SimulationResult fields, controller, energy_by_step, hip_by_step): the actuator work (J)
+    spent in each step of the controller's phase and the hip x where that step was entered."""
+    mujoco = import_mujoco()
     d = mujoco.MjData(M)
-    d.qpos[:] = gait.q[0]; d.qvel[:] = gait.v[0]
+    d.qpos[:] = q0; d.qvel[:] = v0
     mujoco.mj_forward(M, d)
     controller = controller if controller is not None else OutputController()
-    ctx = dict(ref=ref, robot=robot, gait=gait, pin_data=robot.model.createData())
+    ctx = dict(ref=ref, robot=robot, gait=ref.g, pin_data=robot.model.createData())
     geoms = [mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_GEOM, n) for n in robot.contact_frames]
     gid = {g: i for i, g in enumerate(geoms)}
     torso = mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_BODY, "torso")
     ulim = torque_limits(robot, st)
-    T_end = max_time if max_time is not None else (steps + 1.5) * ref.T * 2.0
     dt = M.opt.timestep
-    push = dist.get("push")
     in_contact = np.zeros(robot.nc, bool)
-    P0 = robot.contact_positions(gait.q[0])
-    in_contact_raw = gait.terrain.distance(P0[:, 0], P0[:, 1]) < 1e-4  # before the first step
+    P0 = robot.contact_positions(q0)
+    in_contact_raw = terrain.distance(P0[:, 0], P0[:, 1]) < 1e-4  # before the first step
     last_change = np.full(robot.nc, -1.0)
     events = []
     ts, qs, vs, us = [], [], [], []
     energy = 0.0
+    energy_by_step, hip_by_step = {}, {}
     x_start = float(d.qpos[0])
     fell, reason = False, ""
     strikes = 0
@@ -127,7 +140,11 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
             d.xfrc_applied[torso, 0] = push[1] / 0.05
         mujoco.mj_step(M, d)
         nstep += 1
-        energy += float(np.sum(np.abs(u * d.qvel[robot.actuated]))) * dt
+        work = float(np.sum(np.abs(u * d.qvel[robot.actuated]))) * dt
+        energy += work
+        s_ = ctx.get("ctrl_state", {}).get("step", int(t // ref.T))
+        energy_by_step[s_] = energy_by_step.get(s_, 0.0) + work
+        hip_by_step.setdefault(s_, float(q[0]))
         # contact events (a change that holds for 5 ms)
         now = np.zeros(robot.nc, bool)
         for i in range(d.ncon):
@@ -147,7 +164,7 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
                     events.append((round(t - 0.005, 4), robot.contact_frames[c], kind))
                     if kind == "touchdown" and robot.contact_frames[c].endswith("heel"):
                         pos = d.site_xpos[mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_SITE, robot.contact_frames[c])]
-                        if pos[0] > last_strike_x + 0.25 * max(ref.dx, 0.1) and t > 0.05:
+                        if pos[0] > last_strike_x + 0.25 * max(ref.min_length, 0.1) and t > 0.05:
                             strikes += 1
                             last_strike_x = pos[0]
             else:
@@ -156,12 +173,11 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
             ts.append(t); qs.append(q); vs.append(v); us.append(u)
             # tracking error at the recorded samples, against the reference point of the
             # hip's progress (the output controller's phase)
-            s_ = ctx.get("ctrl_state", {}).get("step", int(t // ref.T))
-            tau = ref.tau_of_progress(q[0] - gait.q[0, 0] - s_ * ref.dx) if ref.dx > 0 else t - s_ * ref.T
+            tau = ref.tau_of_progress(q[0] - ref.hip_start(s_), s_) if ref.moves else t - s_ * ref.T
             err_sq += (ref.at(s_, tau)[0][robot.actuated] - q[robot.actuated]) ** 2
             n_err += 1
         # falls
-        fell, reason = _fallen(robot, pdata, d.qpos, gait.terrain)
+        fell, reason = _fallen(robot, pdata, d.qpos, terrain)
         if fell:
             break
         if strikes >= steps and d.time > 0.2:
@@ -173,12 +189,12 @@ def simulate(gait, steps: int = 10, controller=None, disturbance=None, robot=Non
     cot = energy / (robot.weight * dist_x) if dist_x > 0.05 else float("nan")
     rms = np.sqrt(err_sq / max(n_err, 1))
     names = robot.joint_names
-    return SimulationResult(steps_completed=int(min(strikes, steps)), fell=fell, reason=reason, t=np.array(ts),
-                            q=np.array(qs), v=np.array(vs), u=np.array(us), events=events, cot=cot,
-                            tracking_error=dict(zip(names, rms.tolist())),
-                            real_time_factor=float(d.time) / max(wall, 1e-9), agreement=agreement,
-                            settings=dict(st, mu=mu, disturbance=dist, controller=repr(controller)),
-                            saturation=dict(zip(names, (n_sat / max(nstep, 1)).tolist())))
+    result = dict(steps_completed=int(min(strikes, steps)), fell=fell, reason=reason, t=np.array(ts),
+                  q=np.array(qs), v=np.array(vs), u=np.array(us), events=events, cot=cot,
+                  tracking_error=dict(zip(names, rms.tolist())),
+                  real_time_factor=float(d.time) / max(wall, 1e-9),
+                  saturation=dict(zip(names, (n_sat / max(nstep, 1)).tolist())))
+    return dict(result=result, controller=controller, energy_by_step=energy_by_step, hip_by_step=hip_by_step)
 
 
 def _fallen(robot, data, q, terrain):

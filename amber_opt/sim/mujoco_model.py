@@ -104,11 +104,19 @@ def _inertial(body, I, scale):
 
 def _terrain_geoms(spec, world, terrain, mu, span, roughness, st):
     mujoco = import_mujoco()
-    from ..terrain import Flat, Ramp, Stairs
+    from ..terrain import Course, Flat, Ramp, Stairs
     common = dict(contype=0, conaffinity=1, friction=[mu, 0.005, 0.0001], condim=3,
                   solref=list(st["solref"]), solimp=list(st["solimp"]), rgba=[0.75, 0.7, 0.62, 1])
     x0, x1 = span
-    if isinstance(terrain, Stairs) and terrain.h != 0:
+    if isinstance(terrain, Course):
+        # one box per straight piece, its top face on the piece, 1 m deep along the piece's normal
+        for xa, za, xb, zb in terrain.segments(x0, x1):
+            th = math.atan2(zb - za, xb - xa)
+            half = 0.5 * math.hypot(xb - xa, zb - za)
+            cx, cz = 0.5 * (xa + xb) + 0.5 * math.sin(th), 0.5 * (za + zb) - 0.5 * math.cos(th)
+            world.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[cx, 0, cz], size=[half, 0.5, 0.5],
+                           quat=[math.cos(-th / 2), 0, math.sin(-th / 2), 0], **common)
+    elif isinstance(terrain, Stairs) and terrain.h != 0:
         lo = min(terrain.height_range(x0, x1)) - 1.0
         for e in np.r_[terrain.edges(x0 - terrain.w, x1)]:
             top = terrain.h * float(terrain.tread(e + 1e-9))

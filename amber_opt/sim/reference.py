@@ -46,9 +46,36 @@ class Reference:
         q, v, a, u = self.g.on_step(step, q, v, a, u)
         return q, v, a, u, dom
 
-    def tau_of_progress(self, p):
+    def tau_of_progress(self, p, step: int = 0):
         """Time in the step at which the hip has advanced p (m) from its start."""
         return float(np.interp(p, self.hip, self.t[self.keep_idx]))
+
+    # the walk as a sequence of steps (a course overrides these with one gait per step)
+    @property
+    def moves(self) -> bool:
+        """Whether the hip advances over a step (the phase can follow it)."""
+        return self.dx > 0
+
+    @property
+    def min_length(self) -> float:
+        """The shortest step's length (m)."""
+        return self.dx
+
+    def hip_start(self, step: int) -> float:
+        """World x of the hip where step ``step`` starts."""
+        return float(self.g.q[0, 0]) + step * self.dx
+
+    def step_at(self, x: float) -> int:
+        """The step whose hip span holds world x (before the first: 0)."""
+        return max(int((x - float(self.g.q[0, 0])) // self.dx), 0) if self.dx > 0 else 0
+
+    def duration(self, step: int) -> float:
+        """Planned duration of step ``step`` (s)."""
+        return self.T
+
+    def normal(self, step: int) -> np.ndarray:
+        """Unit normal of the surface the stance foot of step ``step`` stands on (world x, z)."""
+        return self.g.terrain.frame()[1]
 
     def active(self, step, dom):
         """Contact indices active in domain ``dom`` of step ``step`` (relabelled)."""

@@ -17,12 +17,17 @@ class Transition(Block):
     ``d - (x_com(q_last) - x_com(q_first)) = 0`` (with ``d >= d_min`` a
     variable bound) and, if the terrain fixes the step run,
     ``x_last - x_first - run = 0``.
+
+    ``open_end``: a step between two gaits (``Settings.boundary``), whose first and last states
+    are held by their variables' bounds: the periodic map keeps only the COM travel row (the
+    cost's d); its configuration, velocity and run rows are left out.
     """
 
     equation = "Eq. 7"
 
-    def __init__(self, L, n, nxt, relabel_perm, impulse_points, masks, terrain, t, nvec, periodic):
-        self.L, self.n, self.periodic = L, n, periodic
+    def __init__(self, L, n, nxt, relabel_perm, impulse_points, masks, terrain, t, nvec, periodic,
+                 open_end=False):
+        self.L, self.n, self.periodic, self.open_end = L, n, periodic, open_end
         self.name = "periodic" if periodic else f"boundary_{n + 1}_{nxt + 1}"
         self.equation = "Eq. 8" if periodic else "Eq. 7"
         self.terrain, self.t, self.nvec = terrain, t, nvec
@@ -32,11 +37,14 @@ class Transition(Block):
         self.perm = np.asarray(relabel_perm)
         self.imp = list(impulse_points)
         self.impact = len(self.imp) > 0
+        if open_end and (not periodic or self.impact):
+            raise ValueError("boundary: a step between two gaits needs a relabelling transition without a strike "
+                             "(the sequence's last)")
         oL, oF = L.node_off[self.g_last], L.node_off[self.g_first]
         q0, v0 = L.sl_q.start, L.sl_v.start
         rr, cc = [], []
         r = 0
-        self.q_rows = [i for i in range(nq) if not (periodic and i == 0)]
+        self.q_rows = [] if open_end else [i for i in range(nq) if not (periodic and i == 0)]
         for i in self.q_rows:
             ent = [oF + q0 + self.perm[i], oL + q0 + i]
             if periodic and i == 1:  # z row: + slope * (x_last - x_first)
@@ -52,12 +60,12 @@ class Transition(Block):
                 for c in self.imp:
                     ent += list(L.imp_idx[n][c])                      # d/ddF
                 rr += [r] * len(ent); cc += ent; r += 1
-        else:
+        elif not open_end:
             for i in range(nv):
                 rr += [r, r]; cc += [oF + v0 + self.perm[i], oL + v0 + i]; r += 1
         self.extra = []
         if periodic:
-            if terrain.step_run is not None:
+            if terrain.step_run is not None and not open_end:
                 rr += [r, r]; cc += [oL + q0, oF + q0]; self.extra.append("run"); r += 1
             Mc = masks["com"]
             cols = np.nonzero(Mc)[0]
@@ -68,7 +76,7 @@ class Transition(Block):
         self.jr, self.jc = np.array(rr), np.array(cc)
         self.cl = np.zeros(r)
         self.cu = np.zeros(r)
-        if periodic:
+        if periodic and not open_end:
             self.cl[: len(self.q_rows)][self.q_rows.index(1)] = -terrain.step_height
             self.cu[: len(self.q_rows)][self.q_rows.index(1)] = -terrain.step_height
             if "run" in self.extra:
@@ -101,7 +109,7 @@ class Transition(Block):
             out.append(val)
         if self.impact:
             out.extend(E.impact[self.n].res)
-        else:
+        elif not self.open_end:
             out.extend(self.velocity_jump(E))
         if self.periodic:
             if "run" in self.extra:
@@ -129,7 +137,7 @@ class Transition(Block):
                 for c in self.imp:
                     D = dF[c]  # (nv, 2) world
                     out += [D[i] @ self.t, D[i] @ self.nvec]
-        else:
+        elif not self.open_end:
             out += [1.0, -1.0] * nv
         if self.periodic:
             if "run" in self.extra:

@@ -43,7 +43,7 @@ FLAG_OF = {
     "summary": {"total_mass": "--mass"},
     "library": {"nodes": "--nodes", "restarts": "--restarts", "speed_tol": "--speed-tol", "speeds": "--speeds",
                 "terrains": "--terrains", "walk_steps": "--walk-steps", "workers": "--workers",
-                "speed": "--speed", "store": "--store", "ipopt_options": "--ipopt"},
+                "speed": "--speed", "store": "--store", "ipopt_options": "--ipopt", "spec": "--course"},
 }
 
 
@@ -544,6 +544,22 @@ def build_parser() -> argparse.ArgumentParser:
     lbp.add_argument("--speed", type=POS_FLOAT, required=True, help="m/s")
     lbp.add_argument("--out", default="gait.npz", help="gait file to write (default %(default)s)")
     lbp.set_defaults(func=_library_pick)
+    lbc = lsub.add_parser("course", formatter_class=RD,
+                          help="walk a course of sections in MuJoCo, the steps between them solved",
+                          description="Walk a course in one MuJoCo simulation: each section TERRAIN:STEPS with the\n"
+                                      "library's gait of that terrain nearest --speed, the step between two\n"
+                                      "sections solved as its own NLP (--transition solve: ~30-100 s each) or the\n"
+                                      "next gait switched in (switch). Exit 0 if the course is walked to the end.\n"
+                                      "example: amber-opt library course lib/library.npz --speed 0.65 \\\n"
+                                      "    --course flat:3 ramp:0.1:4 flat:3 stairs:-0.1:4 flat:3 --gif course.gif")
+    lbc.add_argument("library", help="library file (library.npz)")
+    lbc.add_argument("--course", nargs="+", required=True, metavar="TERRAIN:STEPS",
+                     help="the sections in order, e.g. flat:3 ramp:0.1:4 stairs:-0.1,0.5:4")
+    lbc.add_argument("--speed", type=POS_FLOAT, required=True, help="m/s: each section's gait is the nearest")
+    lbc.add_argument("--transition", choices=("solve", "switch", "blend"), default="solve",
+                     help="the step between sections (default %(default)s)")
+    lbc.add_argument("--gif", default=None, metavar="FILE", help="also write a GIF of the walk")
+    lbc.set_defaults(func=_library_course)
     return p
 
 
@@ -587,6 +603,40 @@ def _library_pick(args) -> int:
     path = e.gait.save(out)
     print(f"{e.terrain} at {e.speed:g} m/s (COT of the motion {e.cot_motion:.4f}, walks {e.walks}); wrote {path}")
     return 0
+
+
+def _course_section(text: str):
+    ter, sep, n = text.rpartition(":")
+    if not sep or not n.strip().isdigit() or int(n) < 1:
+        raise ValueError(f"--course: expected TERRAIN:STEPS with STEPS >= 1, e.g. ramp:0.1:4, got {text!r}")
+    from .terrain import parse_terrain as parse
+    return parse(ter, name="--course"), int(n)
+
+
+def _library_course(args) -> int:
+    spec = [_course_section(t) for t in args.course]
+    gif = _out_path(args.gif, "--gif", (".gif",)) if args.gif else None
+    lib = _load_library(args.library)
+    sections = lib.course(spec, args.speed)
+    from .sim.course import plan_course, simulate_course
+    if args.transition == "solve":
+        print(f"solving the {len(sections) - 1} steps between sections ...", flush=True)
+    plan = plan_course(sections, transition=args.transition)
+    for rec in plan.transitions:
+        extra = (f": {rec['status']}, verified {rec['verified']}, {rec['iterations']} iterations, "
+                 f"{rec['solve_time']:.0f} s" if "status" in rec else "")
+        print(f"into section {rec['section'] + 1}: {rec['kind']}{extra}")
+    res = simulate_course(plan)
+    print(res.summary())
+    if gif is not None:
+        import numpy as np
+        from .plots import animate_states
+        fps = 12
+        pick = np.searchsorted(res.sim.t, np.arange(res.sim.t[0], res.sim.t[-1], 1.0 / fps))
+        animate_states(plan.gaits[0].robot(), res.sim.q[pick], plan.terrain, gif, fps=fps,
+                       title=f"course at {args.speed:g} m/s, transitions: {args.transition}")
+        print(f"wrote {gif}")
+    return 0 if res.completed else 1
 
 
 def main(argv=None) -> int:

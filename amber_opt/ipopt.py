@@ -153,6 +153,10 @@ class IpoptRun:
     time: float
     options: dict
     stats: dict = field(default_factory=dict)
+    #: multipliers of the rows IPOPT saw and of the variables' bounds, at ``x``
+    mult_g: np.ndarray | None = None
+    mult_x_L: np.ndarray | None = None
+    mult_x_U: np.ndarray | None = None
 
 
 #: ranges of the IPOPT options users set most, checked before IPOPT sees them (IPOPT's own refusal
@@ -194,13 +198,38 @@ def _add_options(prob, opts: dict):
                                  "a value out of range; see IPOPT's options reference)") from None
 
 
-def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress=None) -> IpoptRun:
+def warm_start_options(mu: float | None) -> dict:
+    """IPOPT's options for a start from a solution's primal point and multipliers
+    (:data:`WARM_START_IPOPT`), its barrier parameter ``mu_init`` the solution's final one (within
+    ``[1e-9, 1e-4]``; 1e-6 when unknown)."""
+    mu = 1e-6 if mu is None or not np.isfinite(mu) else min(max(float(mu), 1e-9), 1e-4)
+    return dict(WARM_START_IPOPT, mu_init=mu)
+
+
+#: a start from a solution with its multipliers: IPOPT keeps the point and the multipliers instead of
+#: pushing them off the bounds (benchmarks/README.md, "Warm starts")
+WARM_START_IPOPT = dict(warm_start_init_point="yes", warm_start_bound_push=1e-9, warm_start_bound_frac=1e-9,
+                        warm_start_slack_bound_push=1e-9, warm_start_slack_bound_frac=1e-9,
+                        warm_start_mult_bound_push=1e-9)
+
+
+def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress=None,
+              multipliers: tuple | None = None, mu_init: float | None = None) -> IpoptRun:
     """Solve ``nlp`` (a GaitNLP) from ``x0`` with :data:`DEFAULT_IPOPT` updated by ``ipopt_options``.
     ``scaling``: True or "basic" for :meth:`GaitNLP.scaling`, False for IPOPT's own.
     ``progress(iter, obj, inf_pr, inf_du)`` is called every iteration. An exception in a callback is
-    raised after the solve (``RuntimeError``); a solver failure is a run with its status."""
+    raised after the solve (``RuntimeError``); a solver failure is a run with its status.
+    ``multipliers``: ``(mult_g, mult_x_L, mult_x_U)`` of a solution of an NLP of the same size, to
+    start from with :func:`warm_start_options` (``mu_init`` the solution's final barrier
+    parameter); ``ipopt_options`` still win."""
     import cyipopt
     opts = dict(DEFAULT_IPOPT)
+    if multipliers is not None:
+        lam, zl, zu = (np.asarray(a, float) for a in multipliers)
+        if lam.shape != (nlp.m,) or zl.shape != (nlp.n,) or zu.shape != (nlp.n,):
+            raise ValueError(f"multipliers: expected ({nlp.m},), ({nlp.n},), ({nlp.n},), got {lam.shape}, {zl.shape}, "
+                             f"{zu.shape}")
+        opts.update(warm_start_options(mu_init))
     opts.update(check_ipopt_options(ipopt_options))
     cb = _Callbacks(nlp, progress)
     prob = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=cb, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
@@ -213,7 +242,10 @@ def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress
     _add_options(prob, opts)
     with solve_threads() as threads:
         t0 = time.perf_counter()
-        x, info = prob.solve(x0)
+        if multipliers is None:
+            x, info = prob.solve(x0)
+        else:
+            x, info = prob.solve(x0, lagrange=lam, zl=zl, zu=zu)
         elapsed = time.perf_counter() - t0
     if cb.exc is not None:
         raise RuntimeError(f"exception in an NLP callback during the solve:\n{cb.error}") from cb.exc
@@ -227,6 +259,9 @@ def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress
         status = "Interrupted"
     stats = dict(regularized_iterations=cb.regularized, restoration_iterations=cb.restoration,
                  callback_time=cb.t_callbacks, final_inf_pr=cb.last[0], final_inf_du=cb.last[1],
-                 final_mu=cb.last[2], threads=threads)
+                 final_mu=cb.last[2], threads=threads, warm_multipliers=multipliers is not None)
+    mult = [np.asarray(info.get(k), float) if info.get(k) is not None else None
+            for k in ("mult_g", "mult_x_L", "mult_x_U")]
     return IpoptRun(x=np.asarray(x, float), code=code, status=status, success=(code == 0 and not cb.interrupted),
-                    iterations=cb.iterations, time=elapsed, options=opts, stats=stats)
+                    iterations=cb.iterations, time=elapsed, options=opts, stats=stats, mult_g=mult[0],
+                    mult_x_L=mult[1], mult_x_U=mult[2])

@@ -260,12 +260,12 @@ class GaitLibrary:
             try:
                 terrain, steps = item
             except (TypeError, ValueError):
-                raise ValueError(f"spec[{k}]: expected (terrain, steps), got {item!r}") from None
+                raise ValueError(f"spec: item {k} should be (terrain, steps), got {item!r}") from None
             key = repr(as_terrain(terrain))
             cands = [e for e in self.usable() if e.terrain == key]
             if not cands:
-                raise ValueError(f"spec[{k}]: the library has no usable entry on {key} "
-                                 f"(its terrains: {', '.join(self.terrains)})")
+                raise ValueError(f"spec: the library has no usable entry on {key} (item {k}; "
+                                 f"its terrains: {', '.join(self.terrains)})")
             e = min(cands, key=lambda e: abs(e.speed - float(speed)))
             out.append((f"{key} at {e.speed:g} m/s", e.gait, steps))
         return out

@@ -76,9 +76,16 @@ class GaitResult:
     durations: np.ndarray | None = None
     sequence: dict | None = None
     robot_spec: dict | None = None
+    #: IPOPT's multipliers at the solution, of the rows IPOPT saw (``mult_g``) and of the variables'
+    #: lower and upper bounds: a warm start of the same NLP (or one of the same size) starts from
+    #: them (:func:`amber_opt.solve.solve_gait`); None in files written before they were kept
+    mult_g: np.ndarray | None = None
+    mult_x_L: np.ndarray | None = None
+    mult_x_U: np.ndarray | None = None
 
     # ----------------------------------------------------------- persistence
-    _ARRAYS = ("dt", "x", "t", "q", "v", "a", "u", "contact_forces", "domain", "durations")
+    _ARRAYS = ("dt", "x", "t", "q", "v", "a", "u", "contact_forces", "domain", "durations", "mult_g", "mult_x_L",
+               "mult_x_U")
 
     def save(self, path, extra: dict | None = None, trajectories: bool = True) -> Path:
         """Write ``path`` (.npz) atomically: arrays plus a JSON header with everything else.

@@ -176,10 +176,35 @@ def _solve_single(terrain, seed, nodes, initial_guess, ipopt_options, robot, gue
         x0 = nlp.random_guess(int(seed), kind=guess)
     else:
         x0 = np.clip(x0, nlp.lb, nlp.ub)
-    run = run_ipopt(nlp, x0, ipopt_options, scaling=scaling, progress=progress)
-    return build_result(nlp, run.x, success=run.success, status=run.status, status_code=run.code,
-                        iterations=run.iterations, solve_time=run.time, seed=int(seed) if initial_guess is None else None,
-                        ipopt_options=run.options, stats=run.stats), nlp
+    mult, mu = _warm_multipliers(initial_guess, nlp)
+    run = run_ipopt(nlp, x0, ipopt_options, scaling=scaling, progress=progress, multipliers=mult, mu_init=mu)
+    g = build_result(nlp, run.x, success=run.success, status=run.status, status_code=run.code,
+                     iterations=run.iterations, solve_time=run.time, seed=int(seed) if initial_guess is None else None,
+                     ipopt_options=run.options, stats=run.stats)
+    g.mult_g, g.mult_x_L, g.mult_x_U = run.mult_g, run.mult_x_L, run.mult_x_U
+    return g, nlp
+
+
+def _warm_multipliers(initial_guess, nlp):
+    """``(multipliers, mu_init)`` of a warm start from a converged gait of the very same NLP
+    (terrain, nodes, robot size and every setting): its point taken as it is, its multipliers and
+    final barrier parameter kept. From its primal point alone IPOPT pushes the point off its
+    bounds, restarts the multipliers and may leave the gait for a dearer one; for a changed NLP
+    (another terrain) the multipliers were measured to cost iterations. Else ``(None, None)``
+    (benchmarks/README.md, "Warm starts")."""
+    import json
+    g = initial_guess
+    if not isinstance(g, GaitResult) or not g.success or g.mult_g is None or g.mult_x_L is None:
+        return None, None
+    if tuple(g.nodes) != tuple(nlp.nodes) or np.shape(g.x) != (nlp.n,) or np.shape(g.mult_g) != (nlp.m,) \
+            or np.shape(g.mult_x_L) != (nlp.n,) or np.shape(g.mult_x_U) != (nlp.n,) or g.terrain != nlp.terrain:
+        return None, None
+    post = ("refine", "refine_tol")  # what happens after a solve, not the NLP
+    mine = {k: v for k, v in json.loads(json.dumps(g.settings)).items() if k not in post}
+    theirs = {k: v for k, v in json.loads(json.dumps(nlp.settings.as_dict())).items() if k not in post}
+    if mine != theirs:
+        return None, None
+    return (g.mult_g, g.mult_x_L, g.mult_x_U), g.stats.get("final_mu")
 
 
 def physical_cot(nlp: GaitNLP, x) -> float:

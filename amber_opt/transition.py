@@ -111,7 +111,7 @@ def solve_transition(a, b, ipopt_options=None, robot=None, progress=None, **over
     g = solve_gait(terrain, nodes=a.nodes, initial_guess=x0, ipopt_options=ipopt_options, robot=robot,
                    progress=progress, **settings)
     g.stats["transition"] = dict(a=dict(terrain=repr(a.terrain), speed=float(a.speed)),
-                                 b=dict(terrain=repr(b.terrain), speed=float(b.speed)))
+                                 b=dict(terrain=repr(b.terrain), speed=float(b.speed)), settings=settings)
     return g
 
 

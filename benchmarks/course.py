@@ -48,9 +48,8 @@ def cached_transition(out: Path, k: int, a, b):
     want = transition_settings(a, b)
     if path.exists():
         g = GaitResult.load(path)
-        if all(g.settings.get(key) == val for key, val in want.items() if key != "boundary") and \
-                np.allclose(g.settings["boundary"]["start"], want["boundary"]["start"]) and \
-                np.allclose(g.settings["boundary"]["end"], want["boundary"]["end"]):
+        had = g.stats.get("transition", {}).get("settings")
+        if had is not None and json.loads(json.dumps(want)) == had:
             return g, True
     g = solve_transition(a, b)
     path.parent.mkdir(parents=True, exist_ok=True)

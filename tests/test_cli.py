@@ -152,6 +152,9 @@ def test_table2_preset_and_simulate(tmp_path):
     (["library", "build", "--terrains", "flat", "moon", "--speeds", "1", "--store", "/tmp/amber_opt_bad_lib"],
      "--terrains:"),
     (["library", "show", "README.md"], "library: 'README.md' is not a gait library"),
+    (["library", "course", "README.md", "--speed", "1", "--course", "flat:x"], "--course: expected TERRAIN:STEPS"),
+    (["library", "course", "README.md", "--speed", "1", "--course", "moon:2"], "--course:"),
+    (["library", "course", "README.md", "--speed", "1", "--course", "flat:2", "--gif", "w.mp4"], "--gif"),
 ])
 def test_bad_input_exit_2(args, word):
     r = run(*args)
@@ -176,6 +179,24 @@ def test_simulate_says_whether_a_gait_walks(gait_file):
     assert r.returncode in (0, 1) and "Traceback" not in r.stderr
     line = r.stdout.strip().splitlines()[0]
     assert line.startswith("walks: 2 of 2 steps" if r.returncode == 0 else "falls:"), r.stdout
+
+
+def test_library_course_walks_a_short_course(gait, tmp_path):
+    """A two-section course from a one-entry library file (the fixture gait on flat ground);
+    a terrain the library lacks is refused naming --course."""
+    pytest.importorskip("mujoco")
+    from amber_opt import Flat
+    from amber_opt.library import GaitLibrary, LibraryEntry
+    entries = [LibraryEntry(terrain=repr(Flat()), speed=round(gait.speed, 3), status="Solve_Succeeded", success=True,
+                            verified=True, cot_motion=gait.cot_motion, iterations=1, solve_time=1.0, start="",
+                            gait=gait)]
+    GaitLibrary([Flat()], [round(gait.speed, 3)], entries).save(tmp_path / "lib.npz")
+    r = run("library", "course", str(tmp_path / "lib.npz"), "--speed", "0.8", "--course", "flat:2", "flat:1",
+            "--transition", "switch", "--gif", str(tmp_path / "c.gif"), timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "course of 3 steps: completed" in r.stdout and (tmp_path / "c.gif").stat().st_size > 10000
+    r = run("library", "course", str(tmp_path / "lib.npz"), "--speed", "0.8", "--course", "ramp:0.05:2")
+    assert r.returncode == 2 and "--course: the library has no usable entry on Ramp(0.05)" in r.stderr
 
 
 def test_bad_output_of_file_commands(gait_file, tmp_path):

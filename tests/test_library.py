@@ -158,9 +158,9 @@ def test_course_sections_take_the_exact_terrain_nearest_the_speed(gait):
     assert secs[1][1] is lib.entry(Ramp(0.1), 1.0).gait
     lib.entries[3].verified = False                                              # Ramp(0.1) at 1.0 unusable
     assert lib.course([(Ramp(0.1), 1)], 0.9)[0][1] is lib.entry(Ramp(0.1), 0.6).gait
-    with pytest.raises(ValueError, match=r"spec\[0\]: the library has no usable entry on Ramp\(0.05\)"):
+    with pytest.raises(ValueError, match=r"spec: the library has no usable entry on Ramp\(0.05\)"):
         lib.course([(Ramp(0.05), 2)], 0.9)                                   # a neighbouring terrain will not do
-    with pytest.raises(ValueError, match=r"spec\[0\]"):
+    with pytest.raises(ValueError, match=r"spec: item 0"):
         lib.course([Flat()], 0.9)
 
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from amber_opt import Flat, GaitNLP, GaitResult, solve_gait, verify
+from amber_opt import Flat, GaitNLP, GaitResult, Ramp, solve_gait, verify
 from amber_opt.terrain import Flat as _Flat
 
 TINY = (5, 5, 5, 3)      # failure paths and bad input
@@ -58,14 +58,30 @@ def test_save_load_roundtrip(gait, tmp_path):
 
 @pytest.mark.slow
 def test_warm_start(gait):
-    """A warm start from a converged gait converges to a gait no dearer than it. (Not in fewer
-    iterations: IPOPT restarts without the multipliers and with a fresh L-BFGS memory, and from
-    the fixture's optimum it walks to another, cheaper one: measured 209 iterations against the
-    cold solve's 197, COT 0.117 -> 0.087, benchmarks/README.md, "Warm starts".)"""
+    """A warm start from a converged gait converges to a gait that verifies. (Neither in fewer
+    iterations than the cold solve nor at the same gait: IPOPT starts without the multipliers and
+    with a fresh L-BFGS memory, and from a converged gait it walks to another one, cheaper or
+    dearer: benchmarks/README.md, "Warm starts".)"""
     g2 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait, ipopt_options=FAST)
-    assert g2.success and g2.cot <= 1.01 * gait.cot
+    assert g2.success and verify(g2).ok
     g3 = solve_gait(Flat(), nodes=SMALL, initial_guess=gait.x, ipopt_options=dict(max_iter=3))
     assert g3.seed is None
+
+
+@pytest.mark.slow
+def test_warm_start_of_the_same_nlp_keeps_the_multipliers(gait, tmp_path):
+    """A gait keeps IPOPT's multipliers (in its file too); a warm start of the very same NLP
+    starts from them and ends no dearer (from the point alone, 2 of 4 flat seeds ended 18-32 %
+    dearer: benchmarks/README.md, "Warm starts"); one of another NLP (a ramp) starts from the
+    point alone."""
+    back = GaitResult.load(gait.save(tmp_path / "g.npz"))
+    assert back.mult_g is not None and np.array_equal(back.mult_g, gait.mult_g)
+    assert back.mult_x_L.shape == back.mult_x_U.shape == gait.x.shape
+    g2 = solve_gait(Flat(), nodes=SMALL, initial_guess=back)
+    assert g2.stats["warm_multipliers"] is True and g2.success
+    assert g2.cot_motion <= 1.01 * gait.cot_motion
+    g3 = solve_gait(Ramp(0.02), nodes=SMALL, initial_guess=back, ipopt_options=dict(max_iter=2))
+    assert g3.stats["warm_multipliers"] is False
 
 
 def test_rank_at_converged_point(gait):

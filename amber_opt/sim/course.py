@@ -133,7 +133,10 @@ def plan_course(sections, transition="solve") -> CoursePlan:
                 pieces.append((p[0] + xa, p[1] + za, p[0] + xb, p[1] + zb))
             step = gait
             if i == 0 and j > 0:
-                step, rec = _transition_step(kinds[j - 1], secs[j - 1][1], gait)
+                if secs[j - 1][1] is gait:  # the same gait goes on: nothing to join
+                    rec = dict(kind="same gait")
+                else:
+                    step, rec = _transition_step(kinds[j - 1], secs[j - 1][1], gait)
                 records.append(dict(rec, section=j))
             gaits.append(step)
             toes.append(p + (dx, dz))

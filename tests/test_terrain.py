@@ -199,7 +199,7 @@ NODE_CHECKS = ("dynamics residual", "penetration", "riser clearance", "negative 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("terrain,seeds,kw", [(Ramp(0.2), (1, 0, 3), {}),
-                                              (Stairs(0.08), (0, 2, 1), dict(stance_rows_between_nodes=True,
+                                              (Stairs(0.08), (1, 4, 0), dict(stance_rows_between_nodes=True,
                                                                              midpoint_samples=5))],
                          ids=repr)
 def test_solved_gait_verifies_on_terrain(terrain, seeds, kw):

@@ -548,7 +548,7 @@ def build_parser() -> argparse.ArgumentParser:
                           help="walk a course of sections in MuJoCo, the steps between them solved",
                           description="Walk a course in one MuJoCo simulation: each section TERRAIN:STEPS with the\n"
                                       "library's gait of that terrain nearest --speed, the step between two\n"
-                                      "sections solved as its own NLP (--transition solve: ~30-100 s each) or the\n"
+                                      "sections solved as its own NLP (--transition solve: 10-60 s each) or the\n"
                                       "next gait switched in (switch). Exit 0 if the course is walked to the end.\n"
                                       "example: amber-opt library course lib/library.npz --speed 0.65 \\\n"
                                       "    --course flat:3 ramp:0.1:4 flat:3 stairs:-0.1:4 flat:3 --gif course.gif")

@@ -157,7 +157,7 @@ class CourseReference:
 
     def __init__(self, plan: CoursePlan, robot):
         self.plan, self.r = plan, robot
-        self._refs = {}
+        self._refs, self._normals = {}, {}
         self.refs = [self._refs.setdefault(id(g), Reference(g, robot)) for g in plan.gaits]
         self.g = plan.gaits[0]
         self.final = self._refs.setdefault(id(plan.final), Reference(plan.final, robot)) if plan.final is not None \
@@ -205,10 +205,13 @@ class CourseReference:
         return self._step(step)[0].tau_of_progress(p)
 
     def normal(self, step):
-        """The course's normal under the middle of the stance foot."""
-        r, p = self._step(step)
-        heel = self.r.contact_positions(r.g.q[0])[0, 0]  # the stance heel's x relative to its toe
-        return self.plan.terrain.normal(np.array([p[0] + 0.5 * heel]))[0]
+        """The course's normal under the middle of the stance foot (computed once per step)."""
+        out = self._normals.get(step)
+        if out is None:
+            r, p = self._step(step)
+            heel = self.r.contact_positions(r.g.q[0])[0, 0]  # the stance heel's x relative to its toe
+            out = self._normals[step] = self.plan.terrain.normal(np.array([p[0] + 0.5 * heel]))[0]
+        return out
 
     def at(self, step, tau):
         r, p = self._step(step)

@@ -155,6 +155,10 @@ def test_course_layout_and_reference(gait):
                        (dict(sections=[(gait, 1), (gait, 1)], transition=["switch"] * 2), "transition")):
         with pytest.raises(ValueError, match=f"^{match}"):
             plan_course(**bad)
+    with pytest.raises(TypeError, match=r"^sections\[0\]: expected a GaitResult"):
+        plan_course([("flat", "gait.npz", 2)])
+    with pytest.raises(TypeError, match=r"^sections\[0\]: expected a GaitResult"):
+        plan_course([(None, 2)])
 
 
 def test_a_course_of_one_gait_walks(gait):

@@ -106,9 +106,10 @@ def plan_course(sections, transition="solve") -> CoursePlan:
     for k, sec in enumerate(sections):
         if not isinstance(sec, (tuple, list)) or len(sec) not in (2, 3):
             raise ValueError(f"sections[{k}]: expected (gait, steps) or (name, gait, steps), got {sec!r}")
-        name, gait, n = sec if len(sec) == 3 else (repr(sec[0].terrain), *sec)
+        name, gait, n = sec if len(sec) == 3 else (None, *sec)
         if not isinstance(gait, GaitResult):
             raise TypeError(f"sections[{k}]: expected a GaitResult, got {type(gait).__name__}")
+        name = repr(gait.terrain) if name is None else name
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"sections[{k}]: steps must be an integer >= 1, got {n!r}")
         if secs and gait.q.shape[1] != secs[0][1].q.shape[1]:

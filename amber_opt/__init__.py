@@ -4,10 +4,14 @@ Reproduces Chao & Hur, "Generalized Contact Constraints of Hybrid Trajectory
 Optimization for Different Terrains and Analysis of Sensitivity to Randomized
 Initial Guesses", on the AMBER 3 model.
 """
-from .model import RobotModel, Relabel, load_amber3
-from .terms import NodeTerms
+from .machine import pin_blas_kernels
 
-from ._version import __version__
+pin_blas_kernels()   # before numpy and the solver load their OpenBLAS: one seed, one path (amber_opt.machine)
+
+from .model import RobotModel, Relabel, load_amber3  # noqa: E402
+from .terms import NodeTerms  # noqa: E402
+
+from ._version import __version__  # noqa: E402
 
 __all__ = ["RobotModel", "Relabel", "load_amber3", "NodeTerms", "__version__"]
 

@@ -1,2 +1,2 @@
 """The package version, importable from anywhere inside the package."""
-__version__ = "0.14.0"
+__version__ = "0.15.0"

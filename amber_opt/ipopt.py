@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .machine import solve_threads
+from .machine import blas_kernels, solve_threads
 from .validation import check_number
 
 if TYPE_CHECKING:  # annotations only: the adapter does not import the NLP
@@ -259,7 +259,8 @@ def run_ipopt(nlp, x0, ipopt_options: dict | None = None, scaling=True, progress
         status = "Interrupted"
     stats = dict(regularized_iterations=cb.regularized, restoration_iterations=cb.restoration,
                  callback_time=cb.t_callbacks, final_inf_pr=cb.last[0], final_inf_du=cb.last[1],
-                 final_mu=cb.last[2], threads=threads, warm_multipliers=multipliers is not None)
+                 final_mu=cb.last[2], threads=threads, blas_kernels=blas_kernels(),
+                 warm_multipliers=multipliers is not None)
     mult = [np.asarray(info.get(k), float) if info.get(k) is not None else None
             for k in ("mult_g", "mult_x_L", "mult_x_U")]
     return IpoptRun(x=np.asarray(x, float), code=code, status=status, success=(code == 0 and not cb.interrupted),

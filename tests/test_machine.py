@@ -1,6 +1,8 @@
 """The machine facts a solve records, and the thread counts it fixes: one seed, one path,
 from the API, a sweep worker and the CLI, whatever the environment says."""
+import json
 import os
+import platform
 import subprocess
 import sys
 
@@ -8,7 +10,8 @@ import numpy as np
 import pytest
 
 from amber_opt import Flat, GaitResult, solve_gait, sweep
-from amber_opt.machine import SOLVE_THREADS, machine_id, solve_threads
+from amber_opt.machine import (BLAS_CORETYPE, PIN_VARIABLE, SOLVE_THREADS, _cpu, machine_id, pin_blas_kernels,
+                               solve_threads)
 
 NODES, SEED, ITERS = (9, 9, 9, 3), 5, 25
 
@@ -16,6 +19,44 @@ NODES, SEED, ITERS = (9, 9, 9, 3), 5, 25
 def test_machine_id_names_the_cpu_and_cores():
     m = machine_id()
     assert f"{os.cpu_count()} cores" in m and m.count(",") >= 3
+
+
+AVX2 = platform.machine().lower() in ("x86_64", "amd64") and {"avx2", "fma"} <= _cpu()[1]
+
+
+def test_pin_blas_kernels_keeps_the_users_choice_and_auto(monkeypatch):
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Sandybridge")
+    assert pin_blas_kernels() == "Sandybridge" and os.environ["OPENBLAS_CORETYPE"] == "Sandybridge"
+    monkeypatch.delenv("OPENBLAS_CORETYPE")
+    monkeypatch.setenv(PIN_VARIABLE, "auto")
+    assert pin_blas_kernels() is None and "OPENBLAS_CORETYPE" not in os.environ
+    monkeypatch.setenv(PIN_VARIABLE, "Sandybridge")
+    assert pin_blas_kernels() == "Sandybridge" and os.environ["OPENBLAS_CORETYPE"] == "Sandybridge"
+    monkeypatch.delenv("OPENBLAS_CORETYPE")
+    monkeypatch.delenv(PIN_VARIABLE)
+    assert pin_blas_kernels() == (BLAS_CORETYPE if AVX2 else None)
+    assert os.environ.get("OPENBLAS_CORETYPE") == (BLAS_CORETYPE if AVX2 else None)
+    assert ("OPENBLAS_CORETYPE=" in machine_id()) == AVX2
+
+
+def _kernels_in_a_fresh_process(env):
+    code = ("import amber_opt, cyipopt, numpy, scipy.linalg, json; from amber_opt.machine import blas_kernels; "
+            "print(json.dumps(blas_kernels()))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(not AVX2, reason="the pin applies to x86-64 CPUs with AVX2 and FMA")
+def test_importing_amber_opt_pins_every_openblas_it_loads():
+    """In a process where nobody set OPENBLAS_CORETYPE, numpy's, scipy's and MUMPS's OpenBLAS
+    (loaded after ``import amber_opt``) all compute with BLAS_CORETYPE's kernels; a user's
+    choice wins."""
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", PIN_VARIABLE)}
+    kernels = _kernels_in_a_fresh_process(env)
+    assert len(kernels) >= 2 and set(kernels.values()) == {BLAS_CORETYPE}, kernels
+    kernels = _kernels_in_a_fresh_process(dict(env, OPENBLAS_CORETYPE="Sandybridge"))
+    assert set(kernels.values()) == {"Sandybridge"}, kernels
 
 
 def test_solve_threads_limits_and_restores():
@@ -35,6 +76,7 @@ def test_a_seed_takes_one_path_from_the_api_a_sweep_worker_and_the_cli(tmp_path)
     constraint violation), and every library at SOLVE_THREADS during the solve."""
     api = solve_gait(Flat(), seed=SEED, nodes=NODES, ipopt_options={"max_iter": ITERS})
     assert set(api.stats["threads"].values()) == {SOLVE_THREADS}
+    assert api.stats["blas_kernels"] and all(api.stats["blas_kernels"].values())
 
     s = sweep(Flat(), n=1, seed=0, store=tmp_path / "sw", workers=1, nodes=NODES, progress=False,
               ipopt_options={"max_iter": ITERS})
@@ -43,6 +85,7 @@ def test_a_seed_takes_one_path_from_the_api_a_sweep_worker_and_the_cli(tmp_path)
     worker = solve_gait(Flat(), seed=run_seed(0, 0), nodes=NODES, ipopt_options={"max_iter": ITERS})
     assert (rec["iterations"], rec["max_violation"]) == (worker.iterations, worker.max_violation)
     assert set(rec["threads"].values()) == {SOLVE_THREADS}
+    assert rec["blas_kernels"] == api.stats["blas_kernels"]
 
     out = tmp_path / "cli.npz"
     env = dict(os.environ, OPENBLAS_NUM_THREADS="2", OMP_NUM_THREADS="2")

@@ -10,7 +10,8 @@ import numpy as np
 RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "iterations", "dt", "durations",
                  "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
                  "walks", "sim_steps", "sim_reason", "sim_saturation", "refined", "machine",
-                 "sim_cause", "sim_cause_detail", "cot_motion", "residual", "energy_balance", "threads")
+                 "sim_cause", "sim_cause_detail", "cot_motion", "residual", "energy_balance", "threads",
+                 "blas_kernels")
 
 
 def run_seed(seed: int, i: int) -> int:
@@ -32,14 +33,16 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
     (``Settings.refine``; None when it was off); ``machine``: where the run was solved
     (:func:`amber_opt.machine.machine_id`; the solve's path depends on the CPU); ``threads``:
     the BLAS / OpenMP thread counts it was solved with (:func:`amber_opt.machine.solve_threads`;
-    None for runs written before they were recorded)."""
+    None for runs written before they were recorded); ``blas_kernels``: the OpenBLAS kernels
+    it computed with (:func:`amber_opt.machine.blas_kernels`; None before they were recorded)."""
     walk = dict(walks=None, sim_steps=None, sim_reason=None, sim_saturation=None, sim_cause=None,
                 sim_cause_detail=None)
     if g is None:
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    refined=None, machine=None, threads=None, cot_motion=math.nan, residual=math.nan,
+                    refined=None, machine=None, threads=None, blas_kernels=None, cot_motion=math.nan,
+                    residual=math.nan,
                     energy_balance=math.nan, **walk)
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
@@ -52,7 +55,7 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
                 verify_failed=[] if ver is None else list(ver["failed"]), error=g.error,
                 refined=refined_count(g), machine=g.stats.get("machine"), threads=g.stats.get("threads"),
-                **motion_fields(g), **walk)
+                blas_kernels=g.stats.get("blas_kernels"), **motion_fields(g), **walk)
 
 
 def motion_fields(g) -> dict:

@@ -111,6 +111,27 @@ def walking_table(sweeps) -> list:
             "(rank among verified) | why the others stopped |", "|---|---|---|---|---|---|---|---|"] + lines
 
 
+def kernels_table(sweeps) -> list:
+    """Runs per terrain by the OpenBLAS kernels they were solved with (``blas_kernels``)."""
+    sets = {}
+    for name, r in sweeps.items():
+        for x in r.records:
+            k = x.get("blas_kernels")
+            key = "not recorded" if not k else ", ".join(sorted(set(k.values()), key=str))
+            sets.setdefault(key, {}).setdefault(name, []).append(x["index"])
+    out = ["", "## Kernels", "",
+           "Runs by the OpenBLAS kernels they were solved with (`blas_kernels`; runs before amber_opt "
+           "pinned the kernels have none recorded: benchmarks/README.md, \"The study of record\").", "",
+           "| kernels | " + " | ".join(sweeps) + " |", "|---|" + "---|" * len(sweeps)]
+    for key, per in sorted(sets.items()):
+        cells = []
+        for name in sweeps:
+            idx = sorted(per.get(name, []))
+            cells.append(f"{len(idx)} (runs {idx[0]}-{idx[-1]})" if idx else "0")
+        out.append(f"| {key} | " + " | ".join(cells) + " |")
+    return out
+
+
 def variants_of(path):
     """COT variants of a stored gait (recomputed from its x through its own NLP)."""
     from amber_opt import GaitNLP, GaitResult
@@ -197,6 +218,7 @@ def main(argv=None):
         return
     md += refinement_table(sweeps)
     md += walking_table(sweeps)
+    md += kernels_table(sweeps)
     md += ["", "## Table II: best verified gait per terrain beside the paper's", "",
            "| terrain | COT ours / paper | step time ours / paper (s) | speed (m/s) | dt per domain (s) |",
            "|---|---|---|---|---|"]

@@ -430,6 +430,25 @@ def test_swing_clearance_bounds_the_mid_swing_distance_rows_only():
             GaitNLP(Flat(), nodes=SMALL, swing_clearance=bad)
 
 
+def test_swing_window_widens_where_swing_clearance_holds():
+    """swing_window sets the shares of each swing under swing_clearance: (0, 1) the whole run of
+    free nodes, (0.2, 0.8) of 10 free nodes its nodes 2-7; the default is the middle third;
+    bad windows are named."""
+    from amber_opt.nlp.schedule import swing_middle
+    modes = np.array([["active"]] * 2 + [["inactive"]] * 10 + [["active"]] * 2, dtype=object)
+    def where(w):
+        return np.nonzero(swing_middle(modes, (0,), w)[:, 0])[0].tolist()
+    assert where((0.0, 1.0)) == list(range(2, 12))
+    assert where((0.2, 0.8)) == list(range(4, 10))
+    assert where((1 / 3, 2 / 3)) == np.nonzero(swing_middle(modes, (0,))[:, 0])[0].tolist() == [5, 6, 7, 8]
+    mid = GaitNLP(Flat(), nodes=SMALL, swing_clearance=0.03).schedule.swing_mid
+    wide = GaitNLP(Flat(), nodes=SMALL, swing_clearance=0.03, swing_window=(0.1, 0.9)).schedule.swing_mid
+    assert np.all(wide[mid]) and wide.sum() > mid.sum()
+    for bad in ((0.5, 0.5), (-0.1, 0.5), (0.2, 1.1), (0.1,), "ab", None):
+        with pytest.raises(ValueError, match="swing_window"):
+            GaitNLP(Flat(), nodes=SMALL, swing_window=bad)
+
+
 def test_hip_speed_min_bounds_the_hip_speed_only():
     """hip_speed_min raises the lower bound of the hip's vx at every node and nothing else;
     a value outside (-base_speed, base_speed) is refused, naming the field."""

@@ -127,7 +127,7 @@ class GaitNLP:
                                  between_points=len(between_points(s.power_subintervals)[0]))
         self.n = L.n
         self.schedule = compile_schedule(self.seq, r.contact_frames, r.contact_body, perm,
-                                         L.domain_nodes, s.transcription)
+                                         L.domain_nodes, s.transcription, s.swing_window)
         self.modes = self.schedule.modes
         self.masks = structural_masks(r, self.terms, self.t, self.nvec)
         self.blocks = make_blocks(L, r, s, self.masks, self.terrain, (self.t, self.nvec), self.seq, self.index1)

@@ -75,8 +75,8 @@ class ContactSchedule:
         Per transition: contact indices taking an impulse, labelled as before it.
     transcription : str
     swing_mid : (N, nc) bool
-        The middle third (by nodes) of every run of nodes in which the point's
-        foot has no active point: where ``swing_clearance`` applies.
+        The ``swing_window`` (by nodes; the middle third by default) of every run of nodes in
+        which the point's foot has no active point: where ``swing_clearance`` applies.
     """
 
     modes: np.ndarray
@@ -113,7 +113,7 @@ def impulse_points(seq: ContactSequence, contact_frames, contact_perm) -> tuple:
 
 
 def compile_schedule(seq: ContactSequence, contact_frames, contact_body, contact_perm,
-                     domain_nodes, transcription: str) -> ContactSchedule:
+                     domain_nodes, transcription: str, swing_window=(1 / 3, 2 / 3)) -> ContactSchedule:
     """Modes and imposed rows of every (node, point).
 
     Parameters
@@ -128,6 +128,8 @@ def compile_schedule(seq: ContactSequence, contact_frames, contact_body, contact
     domain_nodes : list of (M_n,) int arrays
         Global node indices of each domain (``Layout.domain_nodes``).
     transcription : {"index1", "endpoint", "literal"}
+    swing_window : (float, float)
+        Shares of each swing where ``swing_mid`` is set (``Settings.swing_window``).
     """
     nc = len(contact_frames)
     N = sum(len(d) for d in domain_nodes)
@@ -174,11 +176,13 @@ def compile_schedule(seq: ContactSequence, contact_frames, contact_body, contact
     return ContactSchedule(modes=modes, imposed=imposed, flat_second=flat_second,
                            free_t_first=frozenset(free_t_first),
                            impulse_points=impulse_points(seq, list(contact_frames), contact_perm),
-                           transcription=transcription, swing_mid=swing_middle(modes, contact_body))
+                           transcription=transcription, swing_mid=swing_middle(modes, contact_body, swing_window))
 
 
-def swing_middle(modes: np.ndarray, contact_body) -> np.ndarray:
-    """(N, nc) bool: the middle third of each run of nodes where a foot has no active point."""
+def swing_middle(modes: np.ndarray, contact_body, window=(1 / 3, 2 / 3)) -> np.ndarray:
+    """(N, nc) bool: the ``window`` (shares of its nodes; the middle third by default) of each run of
+    nodes where a foot has no active point."""
+    a, b = (float(w) for w in window)
     N, nc = modes.shape
     out = np.zeros((N, nc), bool)
     for body in dict.fromkeys(contact_body):
@@ -193,7 +197,7 @@ def swing_middle(modes: np.ndarray, contact_body) -> np.ndarray:
             while end < N and free[end]:
                 end += 1
             n = end - k
-            lo, hi = k + n // 3, end - n // 3
+            lo, hi = k + int(np.floor(n * a + 1e-9)), end - int(np.floor(n * (1 - b) + 1e-9))
             out[lo:hi, pts] = modes[lo:hi, pts] == INACTIVE
             k = end
     return out

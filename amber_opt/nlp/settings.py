@@ -112,6 +112,10 @@ class Settings:
         Least normal force of an active point, a share of the weight; a walking margin.
     swing_clearance : float
         Least terrain distance of the swinging foot mid-swing (m); a walking margin.
+    swing_window : (float, float)
+        The part of each swing (shares of its nodes, from lift-off) where ``swing_clearance``
+        holds; the middle third by default. A foot whose toe skims the ground early in its
+        swing (the human model's) needs it wider.
     cost_impacts : bool
         Add the strikes' kinetic-energy loss to the cost (not Eq. 11; ``GaitResult.cot`` stays Eq. 11's).
     force_max, impulse_max, gamma_max : float
@@ -186,6 +190,7 @@ class Settings:
     ascent_angle: float = ASCENT_ANGLE
     normal_force_min: float = 0.0
     swing_clearance: float = 0.0
+    swing_window: tuple = (1 / 3, 2 / 3)
     cost_impacts: bool = False
     force_max: float = 3.0
     impulse_max: float = 50.0
@@ -290,6 +295,14 @@ class Settings:
         num("torque_headroom", self.torque_headroom, lo=0, hi=1, hi_open=True, what="a share")
         num("touchdown_speed", self.touchdown_speed, lo=0, lo_open=True, allow_none=True, unit="m/s", what="a speed")
         num("swing_clearance", self.swing_clearance, lo=0, hi=0.3, hi_open=True, unit="m", what="a height")
+        try:
+            w0, w1 = (float(v) for v in self.swing_window)
+            ok = not isinstance(self.swing_window, str) and 0.0 <= w0 < w1 <= 1.0
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"swing_window: expected (start, end) shares of a swing with 0 <= start < end <= 1, "
+                             f"got {self.swing_window!r}")
         num("normal_force_min", self.normal_force_min, lo=0, hi=0.5, hi_open=True, what="a share of the body weight")
         num("hip_speed_min", self.hip_speed_min, lo=-self.base_speed, hi=self.base_speed, lo_open=True, hi_open=True,
             allow_none=True, unit="m/s (within base_speed)", what="a speed")

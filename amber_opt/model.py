@@ -31,6 +31,7 @@ swap.
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -107,6 +108,10 @@ class RobotModel:
         What rebuilds this model (:func:`robot_from_spec`), JSON-serialisable:
         ``{"loader": "amber3", "total_mass": m}`` or ``{"loader": "urdf", ...}``
         with the arguments of :meth:`from_urdf`. Results record it.
+    settings : dict
+        NLP settings this robot is solved with unless the caller sets them (its measured
+        recommendations, :class:`amber_opt.robots.BipedDescription`); empty for AMBER 3, whose
+        values are the defaults. :class:`~amber_opt.nlp.GaitNLP` puts them under the caller's.
     """
 
     model: pin.Model
@@ -124,6 +129,7 @@ class RobotModel:
     name: str = "robot"
     urdf: str = field(default="", repr=False)
     spec: dict = field(default_factory=dict, repr=False)
+    settings: dict = field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -137,6 +143,7 @@ class RobotModel:
         total_mass: float | None = None,
         torque_limit: float | Sequence[float] = amber3.TORQUE_LIMIT,
         name: str | None = None,
+        settings: dict | None = None,
     ) -> "RobotModel":
         """Build from a fixed-base URDF (path or XML text) of a planar chain.
 
@@ -155,6 +162,8 @@ class RobotModel:
         total_mass : float or None
             Scale every mass and inertia uniformly to this total; None keeps
             the file's masses.
+        settings : dict or None
+            NLP settings this robot is solved with unless told otherwise (:attr:`settings`).
         """
         text = str(urdf)
         if not text.lstrip().startswith("<"):
@@ -215,11 +224,12 @@ class RobotModel:
         return cls(model=model, model_no_gravity=model_ng, contact_frames=tuple(contact_frames),
                    contact_frame_ids=cids, contact_body=bodies, actuated=act, relabel=relabel,
                    total_mass=float(mass), q_lower=qlo, q_upper=qhi, velocity_limit=vlim,
-                   torque_limit=tl, name=name or model.name, urdf=text,
+                   torque_limit=tl, name=name or model.name, urdf=text, settings=dict(settings or {}),
                    spec=dict(loader="urdf", urdf=text, contact_frames=list(contact_frames),
                              actuated_joints=list(actuated_joints), leg_swap=[list(p) for p in leg_swap],
                              contact_swap=[list(p) for p in contact_swap], total_mass=total_mass,
-                             torque_limit=tl.tolist(), name=name))
+                             torque_limit=tl.tolist(), name=name,
+                             **({"settings": json.loads(json.dumps(settings))} if settings else {})))
 
     # ------------------------------------------------------------ properties
     @property
@@ -289,6 +299,9 @@ class RobotModel:
             f"standing hip     {self.standing_hip_height():.4f} m",
             f"torque limit     {self.torque_limit.max():g} N m",
         ]
+        if self.settings:
+            lines.append("own settings     " + ", ".join(f"{k} {v}" for k, v in self.settings.items())
+                         + " (under any given)")
         return "\n".join(lines)
 
     def _actuated_names(self):

@@ -73,6 +73,9 @@ class BipedDescription:
         configuration (m, relative to the ankle axis); None: from the sole's geometry.
     source : str
         Where the model comes from (a citation for the docs and summaries).
+    settings : dict or None
+        NLP settings the robot is solved with unless the caller sets them
+        (:attr:`amber_opt.model.RobotModel.settings`): what was measured to make its gaits walk.
     """
 
     name: str
@@ -83,6 +86,16 @@ class BipedDescription:
     up: str = "+z"
     contact_points: dict | None = None
     source: str = ""
+    settings: dict | None = None
+
+
+#: the human model's settings (:attr:`BipedDescription.settings`): its light foot's toe skims the
+#: ground at 2-6 mm for the first third of the swing in the COT-optimal gait (the middle third's
+#: ``swing_clearance`` does not reach it), and in simulation the toe drags and turns the foot;
+#: 2 cm over 5-95 % of the swing: flat seeds 0-3 all converge (2 of 4 without), 3 walk 20 steps
+#: with the ankles tracked within 0.02-0.15 rad RMS (0.8-1.0 without), COT of the motion
+#: 0.064-0.080 (benchmarks/README.md, "Other bipeds")
+HUMAN_SETTINGS = {"swing_clearance": 0.02, "swing_window": (0.05, 0.95)}
 
 
 #: the bipeds of example-robot-data this package knows by name (:func:`load_robot`)
@@ -92,7 +105,8 @@ BIPEDS = {
         legs={"l": ("left_hip_Z", "left_knee_Z", "left_ankle_Z"),
               "r": ("right_hip_Z", "right_knee_Z", "right_ankle_Z")},
         feet={"l": "left_foot", "r": "right_foot"}, forward="+x", up="+y",
-        source="example-robot-data human_description (36-dof ISB human model, 74.7 kg)"),
+        source="example-robot-data human_description (36-dof ISB human model, 74.7 kg)",
+        settings=HUMAN_SETTINGS),
     "talos": BipedDescription(
         name="talos", urdf="talos_data/robots/talos_reduced.urdf",
         legs={"l": ("leg_left_3_joint", "leg_left_4_joint", "leg_left_5_joint"),
@@ -385,11 +399,12 @@ def reduced_robot(desc: BipedDescription, total_mass: float | None = None, root:
     return RobotModel.from_urdf(
         red.urdf, contact_frames=PLANAR_CONTACTS, actuated_joints=PLANAR_JOINTS,
         leg_swap=[(f"l_{r}", f"r_{r}") for r in LEG_ROLES], contact_swap=[("l_heel", "r_heel"), ("l_toe", "r_toe")],
-        total_mass=total_mass, torque_limit=[red.torque_limit[n] for n in PLANAR_JOINTS], name=desc.name)
+        total_mass=total_mass, torque_limit=[red.torque_limit[n] for n in PLANAR_JOINTS], name=desc.name,
+        settings=desc.settings)
 
 
 BIPED_FILE_FIELDS = ("urdf", "legs", "feet")
-BIPED_FILE_OPTIONAL = ("name", "forward", "up", "contact_points", "source")
+BIPED_FILE_OPTIONAL = ("name", "forward", "up", "contact_points", "source", "settings")
 
 
 def biped_file(path) -> BipedDescription | None:
@@ -397,7 +412,7 @@ def biped_file(path) -> BipedDescription | None:
     None for a planar robot description (:func:`amber_opt.model.load_robot_file`).
 
     Fields: ``urdf`` (relative to the JSON file), ``legs``, ``feet``, optionally ``name``,
-    ``forward``, ``up``, ``contact_points``, ``source`` (:class:`BipedDescription`).
+    ``forward``, ``up``, ``contact_points``, ``source``, ``settings`` (:class:`BipedDescription`).
     """
     import json
     path = Path(path)
@@ -419,7 +434,19 @@ def biped_file(path) -> BipedDescription | None:
         name=str(d.get("name", path.stem)), urdf=str(urdf),
         legs={k: tuple(v) for k, v in d["legs"].items()}, feet=dict(d["feet"]),
         forward=d.get("forward", "+x"), up=d.get("up", "+z"),
-        contact_points=None if cp is None else {k: tuple(v) for k, v in cp.items()}, source=d.get("source", ""))
+        contact_points=None if cp is None else {k: tuple(v) for k, v in cp.items()}, source=d.get("source", ""),
+        settings=_file_settings(d.get("settings"), path))
+
+
+def _file_settings(val, path) -> dict | None:
+    """A biped file's ``settings`` (NLP settings by name), checked against :class:`Settings`'s fields."""
+    if val is None:
+        return None
+    from .nlp.settings import Settings
+    if not isinstance(val, dict):
+        raise ValueError(f"robot: {str(path)!r}: settings: expected an object of NLP settings, got {val!r}")
+    Settings.from_kwargs(**val)   # an unknown name or a bad value is named here
+    return dict(val)
 
 
 def load_robot(name="amber3", total_mass: float | None = None):

@@ -219,6 +219,32 @@ def test_a_3d_biped_from_a_json_file(tmp_path):
         load_robot(tmp_path / "bad.json")
 
 
+def test_a_robots_own_settings_sit_under_the_callers(tmp_path):
+    """The human model carries HUMAN_SETTINGS: GaitNLP and a sweep store's identity take them,
+    an explicit setting wins, they survive the robot's spec; AMBER 3 has none; a biped file's
+    settings are checked by name."""
+    import json
+    from amber_opt.experiments.store import store_identity
+    from amber_opt.model import robot_from_spec
+    from amber_opt.robots import HUMAN_SETTINGS
+    h = load_robot("human")
+    assert h.settings == HUMAN_SETTINGS and load_robot("amber3").settings == {}
+    s = GaitNLP(Flat(), nodes=SMALL, robot=h).settings
+    assert s.swing_clearance == 0.02 and tuple(s.swing_window) == (0.05, 0.95)
+    s = GaitNLP(Flat(), nodes=SMALL, robot=h, swing_clearance=0.0).settings
+    assert s.swing_clearance == 0.0 and tuple(s.swing_window) == (0.05, 0.95)
+    assert GaitNLP(Flat(), nodes=SMALL).settings.swing_clearance == 0.0
+    r2 = robot_from_spec(json.loads(json.dumps(h.spec)))
+    assert GaitNLP(Flat(), nodes=SMALL, robot=r2).settings.swing_clearance == 0.02
+    ident = store_identity(Flat(), 0, SMALL, "rand", {}, {}, robot=h)
+    assert ident["nlp"]["swing_clearance"] == 0.02 and ident["nlp"]["swing_window"] == [0.05, 0.95]
+    d = BIPEDS["human"]
+    for bad, match in (({"swing_clearance": -1}, "swing_clearance"), ({"nope": 1}, "nope"), ([1], "settings")):
+        (tmp_path / "b.json").write_text(json.dumps(dict(urdf="x.urdf", legs=d.legs, feet=d.feet, settings=bad)))
+        with pytest.raises((ValueError, TypeError), match=match):
+            load_robot(tmp_path / "b.json")
+
+
 def test_a_far_from_converged_gait_is_a_result_not_an_error():
     """Two iterations on the human model leave a wild iterate; the forward simulation of verify's
     motion checks diverges on it. The solve still returns a GaitResult with IPOPT's status, and

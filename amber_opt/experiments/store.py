@@ -33,7 +33,8 @@ def store_identity(terrain, seed, nodes, guess, settings, ipopt_options, robot=N
     from ..nlp.problem import check_nodes
     from ..nlp.settings import Settings
     from ..ipopt import DEFAULT_IPOPT
-    resolved = Settings.from_kwargs(**settings).for_terrain(terrain)  # bad settings fail here, naming the field
+    own = dict(getattr(robot, "settings", None) or {})   # the robot's own settings, under the caller's
+    resolved = Settings.from_kwargs(**{**own, **settings}).for_terrain(terrain)  # bad settings fail here
     check_nodes(nodes, 4)
     ipopt = dict(DEFAULT_IPOPT)
     ipopt.update(ipopt_options)

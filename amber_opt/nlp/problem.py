@@ -103,7 +103,8 @@ class GaitNLP:
                              f"{r.contact_frames}")
         self.nodes = check_nodes(nodes, len(seq))
         self.seq = seq.with_nodes(self.nodes)
-        self.settings = s = Settings.from_kwargs(**settings).for_terrain(self.terrain)
+        # the robot's own settings (RobotModel.settings) under the caller's
+        self.settings = s = Settings.from_kwargs(**{**r.settings, **settings}).for_terrain(self.terrain)
         # per-domain settings of one step repeat over a sequence of several (two_step_walking)
         per_domain = {k: getattr(s, k) for k in ("min_duration", "fixed_durations", "max_durations")}
         tiled = {k: tuple(v) * (len(seq) // len(v)) for k, v in per_domain.items()

@@ -1,4 +1,5 @@
 """solve_gait: the contract, verify(), failure paths and bad input (tiny node counts)."""
+import dataclasses
 import numpy as np
 import pytest
 
@@ -82,6 +83,12 @@ def test_warm_start_of_the_same_nlp_keeps_the_multipliers(gait, tmp_path):
     assert g2.cot_motion <= 1.01 * gait.cot_motion
     g3 = solve_gait(Ramp(0.02), nodes=SMALL, initial_guess=back, ipopt_options=dict(max_iter=2))
     assert g3.stats["warm_multipliers"] is False
+    # a gait solved before a setting existed (absent from its record) is of the same NLP at its default
+    old = dataclasses.replace(back, settings={k: v for k, v in back.settings.items() if k != "swing_window"})
+    g4 = solve_gait(Flat(), nodes=SMALL, initial_guess=old, ipopt_options=dict(max_iter=2))
+    assert g4.stats["warm_multipliers"] is True
+    g5 = solve_gait(Flat(), nodes=SMALL, initial_guess=old, swing_window=(0.1, 0.9), ipopt_options=dict(max_iter=2))
+    assert g5.stats["warm_multipliers"] is False
 
 
 def test_rank_at_converged_point(gait):

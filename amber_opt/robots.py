@@ -97,6 +97,11 @@ class BipedDescription:
 #: 0.064-0.080 (benchmarks/README.md, "Other bipeds")
 HUMAN_SETTINGS = {"swing_clearance": 0.02, "swing_window": (0.05, 0.95)}
 
+#: G1's settings: AMBER 3's 1.0 m step (``d_min``) runs a 0.69 m hip height's ankles at their
+#: 35 N m limit and none of its gaits walk; at 0.7 m, seeds 0-3 cost 35-60 % less and the flat and
+#: one ramp gait walk 20 steps (benchmarks/README.md, "Other bipeds")
+G1_SETTINGS = {"d_min": 0.7}
+
 
 #: the bipeds of example-robot-data this package knows by name (:func:`load_robot`)
 BIPEDS = {
@@ -118,7 +123,8 @@ BIPEDS = {
         legs={"l": ("left_hip_pitch_joint", "left_knee_joint", "left_ankle_pitch_joint"),
               "r": ("right_hip_pitch_joint", "right_knee_joint", "right_ankle_pitch_joint")},
         feet={"l": "left_ankle_roll_link", "r": "right_ankle_roll_link"}, forward="+x", up="+z",
-        source="example-robot-data g1_description g1_29dof_rev_1_0.urdf (Unitree G1)"),
+        source="example-robot-data g1_description g1_29dof_rev_1_0.urdf (Unitree G1)",
+        settings=G1_SETTINGS),
 }
 
 

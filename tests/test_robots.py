@@ -229,6 +229,7 @@ def test_a_robots_own_settings_sit_under_the_callers(tmp_path):
     from amber_opt.robots import HUMAN_SETTINGS
     h = load_robot("human")
     assert h.settings == HUMAN_SETTINGS and load_robot("amber3").settings == {}
+    assert GaitNLP(Flat(), nodes=SMALL, robot=load_robot("g1")).settings.d_min == 0.7
     s = GaitNLP(Flat(), nodes=SMALL, robot=h).settings
     assert s.swing_clearance == 0.02 and tuple(s.swing_window) == (0.05, 0.95)
     s = GaitNLP(Flat(), nodes=SMALL, robot=h, swing_clearance=0.0).settings

@@ -43,8 +43,9 @@ SOLVE_THREADS = 1
 _SIMD = ("avx512f", "avx2", "avx", "sse4_2", "neon", "asimd")
 
 #: the OpenBLAS kernels every solve computes with on an x86-64 CPU with AVX2 and FMA
-#: (:func:`pin_blas_kernels`): the widest set that every such CPU runs, and the one
-#: OpenBLAS picks by itself on the AMD Zen 5 these figures come from
+#: (:func:`pin_blas_kernels`): the widest set that every such CPU runs (an AVX-512 set would
+#: leave out AVX2-only CPUs; left to itself, OpenBLAS 0.3.15 under MUMPS falls back to SSE2's
+#: Barcelona kernels on a CPU newer than it knows, such as a Zen 5)
 BLAS_CORETYPE = "Haswell"
 
 #: the environment variable that overrides :data:`BLAS_CORETYPE` (``auto``: OpenBLAS detects the CPU)

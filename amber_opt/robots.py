@@ -445,13 +445,12 @@ def biped_file(path) -> BipedDescription | None:
 
 
 def _file_settings(val, path) -> dict | None:
-    """A biped file's ``settings`` (NLP settings by name), checked against :class:`Settings`'s fields."""
+    """A biped file's ``settings``: NLP settings by name (the NLP checks their names and values
+    when it takes them; this layer does not know the NLP)."""
     if val is None:
         return None
-    from .nlp.settings import Settings
-    if not isinstance(val, dict):
-        raise ValueError(f"robot: {str(path)!r}: settings: expected an object of NLP settings, got {val!r}")
-    Settings.from_kwargs(**val)   # an unknown name or a bad value is named here
+    if not isinstance(val, dict) or not all(isinstance(k, str) for k in val):
+        raise ValueError(f"robot: {str(path)!r}: settings: expected an object of NLP settings by name, got {val!r}")
     return dict(val)
 
 

@@ -1,5 +1,7 @@
 """Bipeds from example-robot-data reduced to the sagittal plane (amber_opt.robots): the planar
 model against the full 3D one, its derivatives, the NLP's Jacobian on each, and load_robot."""
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -240,10 +242,13 @@ def test_a_robots_own_settings_sit_under_the_callers(tmp_path):
     ident = store_identity(Flat(), 0, SMALL, "rand", {}, {}, robot=h)
     assert ident["nlp"]["swing_clearance"] == 0.02 and ident["nlp"]["swing_window"] == [0.05, 0.95]
     d = BIPEDS["human"]
-    for bad, match in (({"swing_clearance": -1}, "swing_clearance"), ({"nope": 1}, "nope"), ([1], "settings")):
-        (tmp_path / "b.json").write_text(json.dumps(dict(urdf="x.urdf", legs=d.legs, feet=d.feet, settings=bad)))
+    (tmp_path / "b.json").write_text(json.dumps(dict(urdf="x.urdf", legs=d.legs, feet=d.feet, settings=[1])))
+    with pytest.raises(ValueError, match="settings: expected an object"):
+        load_robot(tmp_path / "b.json")
+    for bad, match in (({"swing_clearance": -1}, "swing_clearance"), ({"nope": 1}, "nope")):
+        r = dataclasses.replace(h, settings=bad)      # the NLP names a bad one when it takes it
         with pytest.raises((ValueError, TypeError), match=match):
-            load_robot(tmp_path / "b.json")
+            GaitNLP(Flat(), nodes=SMALL, robot=r)
 
 
 def test_a_far_from_converged_gait_is_a_result_not_an_error():

@@ -36,6 +36,7 @@ def test_pin_blas_kernels_keeps_the_users_choice_and_auto(monkeypatch):
     monkeypatch.delenv(PIN_VARIABLE)
     assert pin_blas_kernels() == (BLAS_CORETYPE if AVX2 else None)
     assert os.environ.get("OPENBLAS_CORETYPE") == (BLAS_CORETYPE if AVX2 else None)
+    machine_id.cache_clear()
     assert ("OPENBLAS_CORETYPE=" in machine_id()) == AVX2
 
 

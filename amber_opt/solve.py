@@ -10,7 +10,7 @@ from .ipopt import DEFAULT_IPOPT, STATUS_TEXT, run_ipopt  # noqa: F401  (public 
 from .machine import machine_id
 from .model import RobotModel
 from .nlp import GaitNLP
-from .nlp.settings import Settings, costed_actuators
+from .nlp.settings import costed_actuators, fill_added_defaults
 from .result import GaitResult
 from .terrain import Flat, as_terrain, terrain_from_repr
 from .validation import check_number
@@ -234,13 +234,7 @@ def _warm_multipliers(initial_guess, nlp):
     post = ("refine", "refine_tol")  # what happens after a solve, not the NLP
     mine = {k: v for k, v in json.loads(json.dumps(g.settings)).items() if k not in post}
     theirs = {k: v for k, v in json.loads(json.dumps(nlp.settings.as_dict())).items() if k not in post}
-    # a setting added after the gait was solved is absent from its record: at its default it
-    # leaves the NLP as it was (the sweep store's rule, amber_opt.experiments.store)
-    defaults = json.loads(json.dumps(Settings().as_dict()))
-    for k, v in theirs.items():
-        if k not in mine and k in defaults and v == defaults[k]:
-            mine[k] = v
-    if mine != theirs:
+    if fill_added_defaults(mine, theirs) != theirs:   # a setting added since the gait, at its default
         return None, None
     return (g.mult_g, g.mult_x_L, g.mult_x_U), g.stats.get("final_mu")
 

@@ -70,14 +70,9 @@ def _differences(have: dict, want: dict, prefix="") -> list:
 def _added_at_default(have: dict, params: dict):
     """A setting added to the NLP after a store was made is absent from its ``nlp``; asked at its
     default (which leaves the NLP as it was) it is no difference, so it is filled in here."""
-    from ..nlp.settings import Settings
-    defaults = Settings().as_dict()
-    stored = have.get("nlp")
-    if not isinstance(stored, dict):
-        return
-    for k, v in params.get("nlp", {}).items():
-        if k not in stored and k in defaults and v == defaults[k]:
-            stored[k] = v
+    from ..nlp.settings import fill_added_defaults
+    if isinstance(have.get("nlp"), dict):
+        fill_added_defaults(have["nlp"], params.get("nlp", {}))
 
 
 def load_records(store: Path, params: dict) -> dict:

@@ -379,3 +379,15 @@ class Settings:
 
     def as_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+def fill_added_defaults(recorded: dict, current: dict) -> dict:
+    """``recorded`` (settings written out by an earlier version) completed by every setting of
+    ``current`` it lacks that ``current`` holds at its default: a setting added since leaves the
+    NLP as it was at its default, so it is no difference (sweep stores, warm starts). In place;
+    returns ``recorded``."""
+    defaults = Settings().as_dict()
+    for k, v in current.items():
+        if k not in recorded and k in defaults and v == defaults[k]:
+            recorded[k] = v
+    return recorded

@@ -9,7 +9,9 @@ trajectories (a few kB a run) in ``results/study200/store/<terrain>/``; that
 store is the study's truth and is kept under version control, so the study
 can be interrupted any number of times, on any machine with a clone, and
 resumes where it stopped (a store's identity is the resolved NLP settings,
-not the package version: a release that leaves the NLP as it was resumes it).
+not the package version: a release that leaves the NLP as it was resumes it;
+a terrain's chunks that a later chunk has followed are passed over, so a
+resume neither rewrites their summaries nor solves their best gaits again).
 The terrains grow together, in rounds of ``--chunk`` runs each, so that an
 unfinished study is a balanced piece of every terrain; after each chunk the
 records are written to ``results/study200/<terrain>.jsonl`` (one JSON object
@@ -35,6 +37,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import header, parse_kv, single_thread_env  # noqa: E402
+from amber_opt.experiments.store import run_path  # noqa: E402
 from amber_opt.study import slug  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -135,6 +138,10 @@ def main(argv=None):
         for name in a.terrains:
             terrain = parse_terrain(name)
             store = OUT / "store" / slug(name)
+            if run_path(store, n).exists():
+                # a resumed study: a later chunk of this terrain has begun, so this one is done and
+                # its records, best gaits and chunk time are in the store (summarised again there)
+                continue
             t0 = time.time()
             r = sweep(terrain, n=n, seed=0, store=store, workers=a.workers, progress=False, keep_trajectories=False,
                       nodes=nodes, simulate=a.simulate, preset=a.preset, **overrides)

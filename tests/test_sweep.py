@@ -1,7 +1,9 @@
 """Multi-start sweeps: seeds, resumable store, executors (process pool, Dask), faults, histograms."""
 import math
 import os
+import sys
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -355,3 +357,29 @@ def test_ctrl_c_stops_a_sweep_at_once_and_keeps_finished_runs(tmp_path):
     for f in kept:
         with np.load(f) as z:
             assert read_meta(z)["sweep_record"]["index"] == int(f.stem.split("_")[1])
+
+
+def test_study200_resume_passes_over_chunks_a_later_chunk_followed(tmp_path, monkeypatch):
+    """benchmarks/study200.py resumed: a terrain's chunk whose successor has begun in the store is
+    not summarised or re-ranked again (it once rewrote the summary to the chunk's runs and solved
+    the chunk's stale best gait again); the chunk in progress is swept."""
+    import importlib.util
+    import types
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("study200_under_test", root / "benchmarks" / "study200.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    store = tmp_path / "store" / "flat"
+    store.mkdir(parents=True)
+    (store / "run_000010.npz").write_bytes(b"")  # chunk 2 (runs 10-19) has begun
+    calls, ranked = [], []
+
+    def fake_sweep(terrain, n, **kw):
+        calls.append(n)
+        return types.SimpleNamespace(records=[dict(index=i, cot=1.0) for i in range(n)], solved_now=0,
+                                     converged=[], verified=[], walking=[])
+    monkeypatch.setattr(sys.modules["amber_opt.sweep"], "sweep", fake_sweep)
+    monkeypatch.setattr(mod, "save_best", lambda name, terrain, r, k: ranked.append(len(r.records)))
+    mod.main(["--n", "30", "--chunk", "10", "--terrains", "flat", "--out", str(tmp_path)])
+    assert calls == [20, 30] and ranked == [20, 30]
+    assert len((tmp_path / "flat.jsonl").read_text().splitlines()) == 30

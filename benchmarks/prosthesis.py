@@ -1,7 +1,8 @@
 """The human model with a passive prosthetic ankle against the intact model, on flat ground.
 
     python benchmarks/prosthesis.py [--seeds 4] [--first-seed 0] [--workers 2] [--joint r_ankle]
-        [--stiffness 400] [--damping 2] [--rest 0] [--d-min 1.0] [--speed V] [--cache DIR] [--out DIR]
+        [--stiffness 400] [--damping 2] [--rest 0] [--d-min 1.0] [--speed V] [--walk STEPS]
+        [--cache DIR] [--out DIR]
 
 Per seed, three gaits of ``load_robot("human")`` from the same seeded random guess:
 
@@ -18,7 +19,10 @@ period (the step whose stance leg is the left, then the right) its length (hip t
 duration, its single support and its double support; per leg the positive and the absolute
 work of its actuated joints over the period (J; a passive joint's work is its spring's, given
 apart with each ankle's positive and negative work; the symmetric gait's period is two steps,
-its legs alike by construction); asymmetry indices 2 |a - b| / (a + b). Gaits are cached in --cache
+its legs alike by construction); asymmetry indices 2 |a - b| / (a + b). ``--walk STEPS``: each
+converged gait is also walked STEPS steps in MuJoCo (``walk_test``, the default controller; a
+passive joint is a spring-damper there) and its row gets ``walks``, ``sim_steps``, ``sim_reason``,
+``sim_cot`` and the RMS tracking error per joint. Gaits are cached in --cache
 (default /tmp/amber_opt_prosthesis, with ``_speedV`` for --speed) so a second pass only reports.
 """
 from __future__ import annotations
@@ -65,8 +69,8 @@ def asym(a, b):
     return float(2 * abs(a - b) / (a + b)) if (a + b) > 0 else float("nan")
 
 
-def describe(g) -> dict:
-    """The figures of one gait (module docstring)."""
+def describe(g, walk: int = 0) -> dict:
+    """The figures of one gait (module docstring); ``walk`` > 0: walked that many steps too."""
     import numpy as np
     from amber_opt import verify
     from amber_opt.hermite_simpson import power_integrals
@@ -108,6 +112,10 @@ def describe(g) -> dict:
         mid = starts[4]
         steps = [dict(length=float(x[mid - 1] - x[0]), duration=sum(dur[:4]), single=dur[0] + dur[1], double=dur[2] + dur[3]),
                  dict(length=float(x[-1] - x[mid]), duration=sum(dur[4:]), single=dur[4] + dur[5], double=dur[6] + dur[7])]
+    if walk:
+        from amber_opt.sim.validate import walk_test
+        rec = walk_test(g, steps=walk).as_record()
+        row.update({k: rec[k] for k in ("walks", "sim_steps", "sim_reason", "sim_cot", "sim_tracking")})
     row.update(steps=steps, work=work, ankle=ank,
                asymmetry=dict(length=asym(steps[0]["length"], steps[1]["length"]),
                               single=asym(steps[0]["single"], steps[1]["single"]),
@@ -127,6 +135,7 @@ def main(argv=None):
     p.add_argument("--rest", type=float, default=PROSTHESIS_REST)
     p.add_argument("--d-min", type=float, default=1.0, help="least COM travel per step (m; default 1.0)")
     p.add_argument("--speed", type=float, default=None, help="hold every gait's speed at V m/s (default: free)")
+    p.add_argument("--walk", type=int, default=0, help="walk each converged gait STEPS steps in MuJoCo (default 0: off)")
     p.add_argument("--kinds", nargs="*", default=list(KINDS), choices=KINDS)
     p.add_argument("--cache", default=None, help="default /tmp/amber_opt_prosthesis[_speedV]")
     p.add_argument("--out", default=str(HERE / "results" / "prosthesis"))
@@ -146,7 +155,7 @@ def main(argv=None):
         futs = [ex.submit(solve_one, k, s, law, a.d_min, a.cache, a.speed) for k, s in jobs]
         for f in as_completed(futs):
             kind, seed, path = f.result()
-            row = dict(kind=kind, seed=seed, **describe(GaitResult.load(path)))
+            row = dict(kind=kind, seed=seed, **describe(GaitResult.load(path), a.walk))
             rows.append(row)
             if row["success"]:
                 st = row["steps"]
@@ -154,8 +163,9 @@ def main(argv=None):
                       f"{' ' + str(row['verify_failed']) if row['verify_failed'] else ''}; COT of the motion "
                       f"{row['cot_motion']:.4f}, speed {row['speed']:.3f} m/s; steps {st[0]['length']:.3f} / "
                       f"{st[1]['length']:.3f} m, single support {st[0]['single']:.3f} / {st[1]['single']:.3f} s; "
-                      f"positive work L {row['work']['l']['positive']:.1f} J, R {row['work']['r']['positive']:.1f} J",
-                      flush=True)
+                      f"positive work L {row['work']['l']['positive']:.1f} J, R {row['work']['r']['positive']:.1f} J"
+                      + (f"; MuJoCo {row['sim_steps']} steps{' (' + row['sim_reason'] + ')' if row['sim_reason'] else ''}"
+                         if a.walk else ""), flush=True)
             else:
                 print(f"{kind:<10} seed {seed}: {row['status']}", flush=True)
     rows.sort(key=lambda r: (r["seed"], KINDS.index(r["kind"])))

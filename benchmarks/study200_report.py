@@ -111,6 +111,38 @@ def walking_table(sweeps) -> list:
             "(rank among verified) | why the others stopped |", "|---|---|---|---|---|---|---|---|"] + lines
 
 
+def unconverged_table(sweeps) -> list:
+    """Where the runs that did not converge stopped, beside the converged runs: their last
+    iterate's feasibility, speed, domain durations and NLP COT (medians), so that a basin the
+    solver crawls in shows as a different gait, not only as a status."""
+    out = []
+    for name, r in sweeps.items():
+        bad = [x for x in r.records if not x["success"] and x.get("durations")]
+        if not bad:
+            continue
+        ok = r.converged
+
+        def med(xs, f):
+            vals = [f(x) for x in xs]
+            return float(np.median(vals)) if vals else float("nan")
+
+        def cells(xs):
+            d = np.median(np.array([x["durations"] for x in xs], float), axis=0) if xs else []
+            return (f"{med(xs, lambda x: x['speed']):.2f} | [{', '.join(f'{v:.3f}' for v in d)}] | "
+                    f"{med(xs, lambda x: x.get('cot_reported', x['cot'])):.4f}")
+        viol = med(bad, lambda x: x["max_violation"] if x.get("max_violation") is not None else np.nan)
+        iters = med(bad, lambda x: x["iterations"])
+        out.append(f"| {name} | {len(bad)} | {iters:.0f} | {viol:.1e} | {cells(bad)} | {cells(ok)} |")
+    if not out:
+        return []
+    return ["", "## Where the unconverged runs stopped", "",
+            "Runs that ended without converging (status other than success), their last iterate beside the "
+            "converged runs: medians of the iterations, the largest constraint violation, the speed (m/s), "
+            "the domain durations (s) and the NLP's COT.", "",
+            "| terrain | unconverged | iterations | largest violation | speed | durations | COT (NLP) | "
+            "converged: speed | durations | COT (NLP) |", "|---|---|---|---|---|---|---|---|---|---|"] + out
+
+
 def kernels_table(sweeps) -> list:
     """Runs per terrain by the OpenBLAS kernels they were solved with (``blas_kernels``)."""
     sets = {}
@@ -218,6 +250,7 @@ def main(argv=None):
         return
     md += refinement_table(sweeps)
     md += walking_table(sweeps)
+    md += unconverged_table(sweeps)
     md += kernels_table(sweeps)
     md += ["", "## Table II: best verified gait per terrain beside the paper's", "",
            "| terrain | COT ours / paper | step time ours / paper (s) | speed (m/s) | dt per domain (s) |",

@@ -1,7 +1,7 @@
 """Solve study runs again from their seeds with setting overrides, and show what verify says.
 
     python benchmarks/study_rescreen.py TERRAIN RUNS [KEY=VALUE ...] [--study DIR] [--by-hand]
-        [--warm "{'mu_init': 1e-4}"]
+        [--warm "{'mu_init': 1e-4}"] [--ipopt max_iter=6000 ...]
 
 TERRAIN is a Table II name (``stairs:-0.1,0.5``), RUNS a comma list of run
 indices of that terrain's study store (``results/study200`` by default), and
@@ -12,8 +12,11 @@ status, iterations, COT (beside the record's) and time are printed, and the
 checks of ``verify`` that fail (with penetration, drift and sliding always).
 ``--preset P`` solves with a named preset on top (``walk``: the toe-roll cap);
 ``--walk N`` also walks every converged gait N steps in MuJoCo (``walk_test``);
-``--jsonl FILE`` appends one JSON line per run (status, COT beside the record's,
-durations, verified, and the walk report).
+``--ipopt KEY=VALUE ...`` overrides the store's IPOPT options (``max_iter=6000
+max_wall_time=1e6``: do the runs that stopped at the cap converge, and where?);
+``--jsonl FILE`` appends one JSON line per run (status, iterations, COT and COT
+of the motion beside the record's, durations, speed, verified, and the walk
+report).
 
 ``--by-hand``: when a converged run fails ``verify``, solve it again from its
 gait with 2 s + 1 between-node samples (and ``band_between_nodes`` when it
@@ -53,6 +56,8 @@ def main(argv=None):
     p.add_argument("--preset", default=None, help="a named preset on top of the store's settings (e.g. walk)")
     p.add_argument("--walk", type=int, default=0, help="also walk every converged gait this many steps in MuJoCo")
     p.add_argument("--jsonl", default=None, help="append one JSON line per run to this file")
+    p.add_argument("--ipopt", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="IPOPT option overrides on top of the store's (Python literals, e.g. max_iter=6000)")
     a = p.parse_args(argv)
     single_thread_env()
     from amber_opt import solve_gait, verify
@@ -71,12 +76,21 @@ def main(argv=None):
     except ValueError:
         p.error(f"runs: expected comma-separated integers, got {a.runs!r}")
     warm = ast.literal_eval(a.warm) if a.warm else {}
+    ipo = {}
+    for kv in a.ipopt:
+        k, sep, v = kv.partition("=")
+        if not sep:
+            p.error(f"--ipopt: expected KEY=VALUE, got {kv!r}")
+        try:
+            ipo[k] = ast.literal_eval(v)
+        except (ValueError, SyntaxError):
+            ipo[k] = v  # a string option (mu_strategy=monotone)
     print(header(), flush=True)
     study = Path(a.study)
     r = load_sweep(study / "store" / slug(a.terrain))
     recs = {x["index"]: x for x in r.records}
     terrain = parse_terrain(a.terrain)
-    nodes, opts = tuple(r.params["nodes"]), dict(r.params["ipopt_options"])
+    nodes, opts = tuple(r.params["nodes"]), dict(r.params["ipopt_options"], **ipo)
     for i in idxs:
         if i not in recs:
             p.error(f"runs: run {i} is not in the store {study / 'store' / slug(a.terrain)}")
@@ -89,6 +103,8 @@ def main(argv=None):
         row = dict(terrain=a.terrain, run=i, seed=rec["seed"], overrides=over, preset=a.preset,
                    study_cot=rec["cot"], study_sim_steps=rec.get("sim_steps"), success=bool(g.success),
                    status=g.status, cot=float(g.cot), wall=time.time() - t0,  # solve and verify
+                   iterations=int(g.iterations), study_iterations=rec.get("iterations"), ipopt=ipo,
+                   cot_motion=float(g.cot_motion) if g.success else None, speed=float(g.speed),
                    durations=[float(d) for d in g.durations], verified=None if rep is None else bool(rep.ok))
         rounds = [x["refined"] for x in g.stats.get("refine", [])]
         print(f"run {i} over {over}: {g.status} it {g.iterations} cot {g.cot:.4f} (record {rec['cot']:.4f}) "

@@ -115,24 +115,23 @@ def unconverged_table(sweeps) -> list:
     """Where the runs that did not converge stopped, beside the converged runs: their last
     iterate's feasibility, speed, domain durations and NLP COT (medians), so that a basin the
     solver crawls in shows as a different gait, not only as a status."""
+    def med(xs, f):
+        vals = [f(x) for x in xs]
+        return float(np.median(vals)) if vals else float("nan")
+
+    def cells(xs):
+        d = np.median(np.array([x["durations"] for x in xs], float), axis=0) if xs else []
+        return (f"{med(xs, lambda x: x['speed']):.2f} | [{', '.join(f'{v:.3f}' for v in d)}] | "
+                f"{med(xs, lambda x: x.get('cot_reported', x['cot'])):.4f}")
+
     out = []
     for name, r in sweeps.items():
         bad = [x for x in r.records if not x["success"] and x.get("durations")]
         if not bad:
             continue
-        ok = r.converged
-
-        def med(xs, f):
-            vals = [f(x) for x in xs]
-            return float(np.median(vals)) if vals else float("nan")
-
-        def cells(xs):
-            d = np.median(np.array([x["durations"] for x in xs], float), axis=0) if xs else []
-            return (f"{med(xs, lambda x: x['speed']):.2f} | [{', '.join(f'{v:.3f}' for v in d)}] | "
-                    f"{med(xs, lambda x: x.get('cot_reported', x['cot'])):.4f}")
         viol = med(bad, lambda x: x["max_violation"] if x.get("max_violation") is not None else np.nan)
         iters = med(bad, lambda x: x["iterations"])
-        out.append(f"| {name} | {len(bad)} | {iters:.0f} | {viol:.1e} | {cells(bad)} | {cells(ok)} |")
+        out.append(f"| {name} | {len(bad)} | {iters:.0f} | {viol:.1e} | {cells(bad)} | {cells(r.converged)} |")
     if not out:
         return []
     return ["", "## Where the unconverged runs stopped", "",

@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import header, single_thread_env  # noqa: E402
+from _common import header, parse_kv, single_thread_env  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
@@ -65,26 +65,15 @@ def main(argv=None):
     from amber_opt.study import slug
     from amber_opt.sweep import load_sweep
     from amber_opt.terrain import parse_terrain
-    over = {}
-    for kv in a.overrides:
-        k, sep, v = kv.partition("=")
-        if not sep:
-            p.error(f"overrides: expected KEY=VALUE, got {kv!r}")
-        over[k] = ast.literal_eval(v)
+    try:
+        over, ipo = parse_kv(a.overrides), parse_kv(a.ipopt)
+    except ValueError as e:
+        p.error(str(e))
     try:
         idxs = [int(i) for i in a.runs.split(",")]
     except ValueError:
         p.error(f"runs: expected comma-separated integers, got {a.runs!r}")
     warm = ast.literal_eval(a.warm) if a.warm else {}
-    ipo = {}
-    for kv in a.ipopt:
-        k, sep, v = kv.partition("=")
-        if not sep:
-            p.error(f"--ipopt: expected KEY=VALUE, got {kv!r}")
-        try:
-            ipo[k] = ast.literal_eval(v)
-        except (ValueError, SyntaxError):
-            ipo[k] = v  # a string option (mu_strategy=monotone)
     print(header(), flush=True)
     study = Path(a.study)
     r = load_sweep(study / "store" / slug(a.terrain))

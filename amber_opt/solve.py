@@ -1,5 +1,5 @@
-"""solve_gait: a periodic step solved from a seeded guess, its stages and its refinement, and
-the GaitResult built from the solution. The IPOPT adapter (options, callbacks, statuses) is
+"""solve_gait: a periodic step solved from a seeded guess, its stages, its restarts at the
+iteration cap and its refinement, and the GaitResult built from the solution. The IPOPT adapter (options, callbacks, statuses) is
 :mod:`amber_opt.ipopt`."""
 from __future__ import annotations
 
@@ -125,6 +125,7 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
                 return g
         g, nlp = _solve_single(terrain, seed, nodes, x, ipopt_options, robot, guess, scaling, progress, settings,
                                sequence)
+        g, nlp = _restart(g, nlp, terrain, nodes, ipopt_options, robot, scaling, progress, settings, sequence)
         hist.append(dict(settings={}, status=g.status, iterations=g.iterations, solve_time=g.solve_time))
         g = _refine(g, nlp, terrain, nodes, ipopt_options, robot, scaling, progress, settings, sequence)
         g.iterations += its; g.solve_time += tim
@@ -133,7 +134,40 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
         return g
     g, nlp = _solve_single(terrain, seed, nodes, initial_guess, ipopt_options, robot, guess, scaling, progress,
                            settings, sequence)
+    g, nlp = _restart(g, nlp, terrain, nodes, ipopt_options, robot, scaling, progress, settings, sequence)
     return _refine(g, nlp, terrain, nodes, ipopt_options, robot, scaling, progress, settings, sequence)
+
+
+#: the status of a solve that a restart continues (``Settings.restarts_at_cap``)
+AT_THE_CAP = "Maximum_Iterations_Exceeded"
+
+
+def _restart(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, scaling, progress, settings,
+             sequence=None) -> tuple[GaitResult, GaitNLP]:
+    """``Settings.restarts_at_cap``: while IPOPT stopped at its iteration cap, solve again from its last
+    point alone, at most ``restarts_at_cap`` times. The point keeps what the solve had reached; IPOPT
+    starts a new quasi-Newton model, barrier parameter and multipliers from it. At the cap a run
+    typically sits feasible, its barrier parameter collapsed and its dual infeasibility stalled
+    just above ``tol``, and a restart leaves that state where more iterations of the same solve
+    crawl (benchmarks/README.md, "The study of record"). The wall-time cap is a budget, not
+    restarted. Returns the last solve and its NLP, iterations and time summed, every solve in
+    ``stats["restarts"]`` (one entry for a solve that did not stop at the cap)."""
+    rounds = nlp.settings.restarts_at_cap
+    if rounds == 0:
+        return g, nlp
+    log, its, tim, seed = [], 0, 0.0, g.seed
+    while True:
+        log.append(dict(status=g.status, iterations=g.iterations, solve_time=g.solve_time, cot=float(g.cot),
+                        max_violation=float(g.max_violation)))
+        if g.status != AT_THE_CAP or len(log) > rounds:
+            break
+        its += g.iterations; tim += g.solve_time
+        g, nlp = _solve_single(terrain, 0, nodes, g.x, ipopt_options, robot, "rand", scaling, progress, settings,
+                               sequence)
+    g.iterations += its; g.solve_time += tim
+    g.seed = seed
+    g.stats["restarts"] = log
+    return g, nlp
 
 
 def _refine(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, scaling, progress,
@@ -231,7 +265,7 @@ def _warm_multipliers(initial_guess, nlp):
     if tuple(g.nodes) != tuple(nlp.nodes) or np.shape(g.x) != (nlp.n,) or np.shape(g.mult_g) != (nlp.m,) \
             or np.shape(g.mult_x_L) != (nlp.n,) or np.shape(g.mult_x_U) != (nlp.n,) or g.terrain != nlp.terrain:
         return None, None
-    post = ("refine", "refine_tol")  # what happens after a solve, not the NLP
+    post = ("refine", "refine_tol", "restarts_at_cap")  # what happens after a solve, not the NLP
     mine = {k: v for k, v in json.loads(json.dumps(g.settings)).items() if k not in post}
     theirs = {k: v for k, v in json.loads(json.dumps(nlp.settings.as_dict())).items() if k not in post}
     if fill_added_defaults(mine, theirs) != theirs:   # a setting added since the gait, at its default

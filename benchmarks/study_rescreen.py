@@ -15,8 +15,8 @@ checks of ``verify`` that fail (with penetration, drift and sliding always).
 ``--ipopt KEY=VALUE ...`` overrides the store's IPOPT options (``max_iter=6000
 max_wall_time=1e6``: do the runs that stopped at the cap converge, and where?);
 ``--jsonl FILE`` appends one JSON line per run (status, iterations, COT and COT
-of the motion beside the record's, durations, speed, verified, and the walk
-report).
+of the motion beside the record's, durations, speed, verified, the solves of
+``restarts_at_cap=K`` and the walk report).
 
 ``--by-hand``: when a converged run fails ``verify``, solve it again from its
 gait with 2 s + 1 between-node samples (and ``band_between_nodes`` when it
@@ -94,11 +94,14 @@ def main(argv=None):
                    status=g.status, cot=float(g.cot), wall=time.time() - t0,  # solve and verify
                    iterations=int(g.iterations), study_iterations=rec.get("iterations"), ipopt=ipo,
                    cot_motion=float(g.cot_motion) if g.success else None, speed=float(g.speed),
-                   durations=[float(d) for d in g.durations], verified=None if rep is None else bool(rep.ok))
+                   durations=[float(d) for d in g.durations], verified=None if rep is None else bool(rep.ok),
+                   restarts=g.stats.get("restarts"))
         rounds = [x["refined"] for x in g.stats.get("refine", [])]
+        restarts = [(x["status"], x["iterations"]) for x in g.stats.get("restarts", [])]
         print(f"run {i} over {over}: {g.status} it {g.iterations} cot {g.cot:.4f} (record {rec['cot']:.4f}) "
               f"{time.time() - t0:.0f} s verified {rep.ok if rep else None}"
-              + (f" refine checks {rounds}" if rounds else ""), flush=True)
+              + (f" refine checks {rounds}" if rounds else "")
+              + (f" solves (restarts_at_cap) {restarts}" if len(restarts) > 1 else ""), flush=True)
         if a.walk and g.success:
             from amber_opt.sim.validate import walk_test
             row.update(walk_test(g, steps=a.walk).as_record())

@@ -371,6 +371,33 @@ def test_refine_rounds(small_gait, monkeypatch):
         solve_gait(Flat(), nodes=SMALL, refine_tol=0.0)
 
 
+@pytest.mark.slow
+def test_restarts_continue_a_solve_at_the_cap_from_its_last_point(small_gait):
+    """``restarts_at_cap``: a solve that stops at the iteration cap is solved again from its last point
+    alone (the same as a second solve from that point by hand), at most ``restarts_at_cap`` times;
+    every solve is logged and iterations are summed; a solve that converges is not restarted."""
+    from amber_opt.experiments.records import make_record
+    from amber_opt.solve import AT_THE_CAP
+    kw = {k: v for k, v in LOOP.items() if k != "nodes"}
+    SMALL, CAP = LOOP["nodes"], dict(max_iter=4, max_wall_time=120.0)
+    first = solve_gait(Flat(), nodes=SMALL, seed=1, ipopt_options=CAP, refine=0, **kw)
+    by_hand = solve_gait(Flat(), nodes=SMALL, initial_guess=first.x, ipopt_options=CAP, refine=0, **kw)
+    g = solve_gait(Flat(), nodes=SMALL, seed=1, ipopt_options=CAP, refine=0, restarts_at_cap=1, **kw)
+    assert first.status == by_hand.status == g.status == AT_THE_CAP
+    np.testing.assert_array_equal(g.x, by_hand.x)
+    assert [r["status"] for r in g.stats["restarts"]] == [AT_THE_CAP] * 2
+    assert g.iterations == 8 and g.seed == first.seed == 1 and make_record(0, 1, g)["restarted"] == 1
+    g = solve_gait(Flat(), nodes=SMALL, seed=1, ipopt_options=CAP, refine=0, restarts_at_cap=3, **kw)
+    assert len(g.stats["restarts"]) == 4 and g.iterations == 16
+    # a solve that converges: logged once, not restarted; without restarts, no log
+    g = solve_gait(Flat(), nodes=SMALL, initial_guess=small_gait, ipopt_options=dict(max_wall_time=120.0),
+                   refine=0, restarts_at_cap=2, **kw)
+    assert g.success and len(g.stats["restarts"]) == 1 and make_record(0, 1, g)["restarted"] == 0
+    assert "restarts" not in first.stats and make_record(0, 1, first)["restarted"] is None
+    with pytest.raises(ValueError, match="restarts_at_cap"):
+        solve_gait(Flat(), nodes=SMALL, restarts_at_cap=-1)
+
+
 def test_gait_files_name_the_path_when_they_cannot_be_read_or_written(tmp_path, gait):
     with pytest.raises(FileNotFoundError, match="directory .*/nonexistent.* does not exist"):
         gait.save(tmp_path / "nonexistent" / "x.npz")

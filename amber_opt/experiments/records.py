@@ -11,7 +11,7 @@ RECORD_FIELDS = ("index", "seed", "success", "status", "cot", "solve_time", "ite
                  "step_time", "speed", "step_length", "max_violation", "verified", "verify_failed", "error",
                  "walks", "sim_steps", "sim_reason", "sim_saturation", "refined", "machine",
                  "sim_cause", "sim_cause_detail", "cot_motion", "residual", "energy_balance", "threads",
-                 "blas_kernels")
+                 "blas_kernels", "restarted")
 
 
 def run_seed(seed: int, i: int) -> int:
@@ -30,7 +30,9 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
     ``residual`` its largest between-node dynamics residual (N m), ``energy_balance``
     its energy balance over the step relative to m g d or m g |dz| (converged runs; None otherwise);
     ``refined``: how many times between-node refinement solved the run again
-    (``Settings.refine``; None when it was off); ``machine``: where the run was solved
+    (``Settings.refine``; None when it was off); ``restarted``: how many times a run that
+    stopped at IPOPT's iteration cap was solved again from its last point (``Settings.restarts_at_cap``;
+    None when it was off); ``machine``: where the run was solved
     (:func:`amber_opt.machine.machine_id`; the solve's path depends on the CPU); ``threads``:
     the BLAS / OpenMP thread counts it was solved with (:func:`amber_opt.machine.solve_threads`;
     None for runs written before they were recorded); ``blas_kernels``: the OpenBLAS kernels
@@ -41,7 +43,7 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    refined=None, machine=None, threads=None, blas_kernels=None, cot_motion=math.nan,
+                    refined=None, restarted=None, machine=None, threads=None, blas_kernels=None, cot_motion=math.nan,
                     residual=math.nan,
                     energy_balance=math.nan, **walk)
     ver = g.stats.get("verify") if g.success else None
@@ -54,7 +56,7 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
                 verify_failed=[] if ver is None else list(ver["failed"]), error=g.error,
-                refined=refined_count(g), machine=g.stats.get("machine"), threads=g.stats.get("threads"),
+                refined=refined_count(g), restarted=restarted_count(g), machine=g.stats.get("machine"), threads=g.stats.get("threads"),
                 blas_kernels=g.stats.get("blas_kernels"), **motion_fields(g), **walk)
 
 
@@ -68,6 +70,12 @@ def motion_fields(g) -> dict:
     out["residual"] = float(vals.get("between-node dynamics", math.nan))
     out["energy_balance"] = float(vals.get("energy balance (rel)", math.nan))
     return out
+
+
+def restarted_count(g) -> int | None:
+    """Restarts of a run at the iteration cap (``GaitResult.stats["restarts"]``), None without them."""
+    log = g.stats.get("restarts")
+    return None if log is None else len(log) - 1
 
 
 def refined_count(g) -> int | None:

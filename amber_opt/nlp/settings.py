@@ -150,6 +150,9 @@ class Settings:
         An active point's tangential displacement from where its domain began (m).
     refine, refine_tol : int, float
         Rounds of between-node refinement after a solve, and the violation (m) that triggers one.
+    restarts_at_cap : int
+        Solves again from the last point when IPOPT stops at its iteration cap (the point alone:
+        a fresh quasi-Newton model, barrier and multipliers), at most this many times.
     speed, speed_tol : float or None, float
         The step's average speed d / T held within ``speed +- speed_tol`` (m/s; an equality at
         ``speed_tol`` 0); None leaves the speed free (the paper's NLP).
@@ -215,6 +218,7 @@ class Settings:
     slip_band: float | None = 1e-4
     refine: int = 2
     refine_tol: float = 1e-5
+    restarts_at_cap: int = 0
     speed: float | None = None
     speed_tol: float = 0.0
     boundary: dict | None = None
@@ -277,6 +281,7 @@ class Settings:
             what="a distance")
         num("refine", self.refine, lo=0, hi=5, integer=True, what="a number of rounds")
         num("refine_tol", self.refine_tol, lo=0, hi=0.01, lo_open=True, hi_open=True, unit="m", what="a distance")
+        num("restarts_at_cap", self.restarts_at_cap, lo=0, hi=5, integer=True, what="a number of solves")
         num("sole_points", self.sole_points, lo=0, integer=True)
         for n in ("midpoint_clearance", "band_between_nodes", "stance_rows_between_nodes", "cost_impacts"):
             bo(n, getattr(self, n))

@@ -230,7 +230,8 @@ class GaitResult:
              " (two steps)"),
             f"dt            [{dt}] s",
             f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",
-            f"solve         {self.solve_time:.1f} s, {self.iterations} iterations, max violation {self.max_violation:.2e}",
+            f"solve         {self.solve_time:.1f} s, {self.iterations} iterations, max violation {self.max_violation:.2e}"
+            + _restarts_note(self.stats.get("restarts")),
         ]
         return "\n".join(l for l in lines if l)
 
@@ -257,3 +258,10 @@ def _json_default(o):
     if isinstance(o, (np.floating,)):
         return float(o)
     return repr(o)
+
+
+def _restarts_note(log) -> str:
+    """The summary's note on ``Settings.restarts_at_cap``: how many times the solve restarted."""
+    n = 0 if not log else len(log) - 1
+    return "" if n == 0 else f" ({n} restart{'s' if n > 1 else ''} at the iteration cap)"
+

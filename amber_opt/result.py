@@ -197,6 +197,13 @@ class GaitResult:
         return m
 
     @property
+    def restarts(self) -> int | None:
+        """How many times the solve restarted at IPOPT's iteration cap (``Settings.restarts_at_cap``;
+        ``stats["restarts"]`` logs every solve); None when restarts were off."""
+        log = self.stats.get("restarts")
+        return None if log is None else len(log) - 1
+
+    @property
     def cot_motion(self) -> float:
         """Eq. 11 on the motion between the nodes (:meth:`motion`), the COT the
         gait's motion costs; ``cot`` is the cost's quadrature of it."""
@@ -231,7 +238,8 @@ class GaitResult:
             f"dt            [{dt}] s",
             f"durations     [{', '.join(f'{d:.3f}' for d in self.durations)}] s" if self.durations is not None else "",
             f"solve         {self.solve_time:.1f} s, {self.iterations} iterations, max violation {self.max_violation:.2e}"
-            + _restarts_note(self.stats.get("restarts")),
+            + (f" ({self.restarts} restart{'s' if self.restarts > 1 else ''} at the iteration cap)"
+               if self.restarts else ""),
         ]
         return "\n".join(l for l in lines if l)
 
@@ -258,10 +266,3 @@ def _json_default(o):
     if isinstance(o, (np.floating,)):
         return float(o)
     return repr(o)
-
-
-def _restarts_note(log) -> str:
-    """The summary's note on ``Settings.restarts_at_cap``: how many times the solve restarted."""
-    n = 0 if not log else len(log) - 1
-    return "" if n == 0 else f" ({n} restart{'s' if n > 1 else ''} at the iteration cap)"
-

@@ -1,6 +1,6 @@
 """solve_gait: a periodic step solved from a seeded guess, its stages, its restarts at the
-iteration cap and its refinement, and the GaitResult built from the solution. The IPOPT adapter (options, callbacks, statuses) is
-:mod:`amber_opt.ipopt`."""
+iteration cap and its refinement, and the GaitResult built from the solution. The IPOPT adapter
+(options, callbacks, statuses) is :mod:`amber_opt.ipopt`."""
 from __future__ import annotations
 
 import numpy as np
@@ -144,9 +144,9 @@ AT_THE_CAP = "Maximum_Iterations_Exceeded"
 
 def _restart(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, scaling, progress, settings,
              sequence=None) -> tuple[GaitResult, GaitNLP]:
-    """``Settings.restarts_at_cap``: while IPOPT stopped at its iteration cap, solve again from its last
-    point alone, at most ``restarts_at_cap`` times. The point keeps what the solve had reached; IPOPT
-    starts a new quasi-Newton model, barrier parameter and multipliers from it. At the cap a run
+    """``Settings.restarts_at_cap``: while IPOPT stopped at its iteration cap, solve again from its
+    last point alone, at most ``restarts_at_cap`` times: IPOPT starts a new quasi-Newton model,
+    barrier parameter and multipliers from the point. At the cap a run
     typically sits feasible, its barrier parameter collapsed and its dual infeasibility stalled
     just above ``tol``, and a restart leaves that state where more iterations of the same solve
     crawl (benchmarks/README.md, "The study of record"). The wall-time cap is a budget, not
@@ -162,8 +162,8 @@ def _restart(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, 
         if g.status != AT_THE_CAP or len(log) > rounds:
             break
         its += g.iterations; tim += g.solve_time
-        g, nlp = _solve_single(terrain, 0, nodes, g.x, ipopt_options, robot, "rand", scaling, progress, settings,
-                               sequence)
+        g, nlp = _solve_single(terrain, 0, nodes, g.x, ipopt_options, robot, "rand", scaling, progress,
+                               settings, sequence)
     g.iterations += its; g.solve_time += tim
     g.seed = seed
     g.stats["restarts"] = log

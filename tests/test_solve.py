@@ -386,7 +386,7 @@ def test_restarts_continue_a_solve_at_the_cap_from_its_last_point(small_gait):
     assert first.status == by_hand.status == g.status == AT_THE_CAP
     np.testing.assert_array_equal(g.x, by_hand.x)
     assert [r["status"] for r in g.stats["restarts"]] == [AT_THE_CAP] * 2
-    assert g.iterations == 8 and g.seed == first.seed == 1 and make_record(0, 1, g)["restarted"] == 1
+    assert g.iterations == 8 and g.seed == first.seed == 1 and make_record(0, 1, g)["restarted"] == g.restarts == 1
     assert "8 iterations, max violation" in g.summary() and "(1 restart at the iteration cap)" in g.summary()
     g = solve_gait(Flat(), nodes=SMALL, seed=1, ipopt_options=CAP, refine=0, restarts_at_cap=3, **kw)
     assert len(g.stats["restarts"]) == 4 and g.iterations == 16 and "(3 restarts at" in g.summary()
@@ -395,7 +395,7 @@ def test_restarts_continue_a_solve_at_the_cap_from_its_last_point(small_gait):
                    refine=0, restarts_at_cap=2, **kw)
     assert g.success and len(g.stats["restarts"]) == 1 and make_record(0, 1, g)["restarted"] == 0
     assert "restart" not in g.summary()
-    assert "restarts" not in first.stats and make_record(0, 1, first)["restarted"] is None
+    assert "restarts" not in first.stats and make_record(0, 1, first)["restarted"] is first.restarts is None
     with pytest.raises(ValueError, match="restarts_at_cap"):
         solve_gait(Flat(), nodes=SMALL, restarts_at_cap=-1)
 

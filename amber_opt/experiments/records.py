@@ -31,8 +31,8 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
     its energy balance over the step relative to m g d or m g |dz| (converged runs; None otherwise);
     ``refined``: how many times between-node refinement solved the run again
     (``Settings.refine``; None when it was off); ``restarted``: how many times a run that
-    stopped at IPOPT's iteration cap was solved again from its last point (``Settings.restarts_at_cap``;
-    None when it was off); ``machine``: where the run was solved
+    stopped at IPOPT's iteration cap was solved again from its last point
+    (``GaitResult.restarts``; None when it was off); ``machine``: where the run was solved
     (:func:`amber_opt.machine.machine_id`; the solve's path depends on the CPU); ``threads``:
     the BLAS / OpenMP thread counts it was solved with (:func:`amber_opt.machine.solve_threads`;
     None for runs written before they were recorded); ``blas_kernels``: the OpenBLAS kernels
@@ -43,9 +43,8 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
         return dict(index=i, seed=seed, success=False, status=status or "Python_Exception", cot=math.nan,
                     solve_time=math.nan, iterations=0, dt=[], durations=[], step_time=math.nan, speed=math.nan,
                     step_length=math.nan, max_violation=math.nan, verified=None, verify_failed=[], error=error,
-                    refined=None, restarted=None, machine=None, threads=None, blas_kernels=None, cot_motion=math.nan,
-                    residual=math.nan,
-                    energy_balance=math.nan, **walk)
+                    refined=None, restarted=None, machine=None, threads=None, blas_kernels=None,
+                    cot_motion=math.nan, residual=math.nan, energy_balance=math.nan, **walk)
     ver = g.stats.get("verify") if g.success else None
     w = g.stats.get("walk") if g.success else None
     if w is not None:
@@ -56,8 +55,8 @@ def make_record(i: int, seed: int, g=None, error: str | None = None, status: str
                 step_time=float(g.step_time), speed=float(g.speed), step_length=float(g.step_length),
                 max_violation=float(g.max_violation), verified=None if ver is None else bool(ver["ok"]),
                 verify_failed=[] if ver is None else list(ver["failed"]), error=g.error,
-                refined=refined_count(g), restarted=restarted_count(g), machine=g.stats.get("machine"), threads=g.stats.get("threads"),
-                blas_kernels=g.stats.get("blas_kernels"), **motion_fields(g), **walk)
+                refined=refined_count(g), restarted=g.restarts, machine=g.stats.get("machine"),
+                threads=g.stats.get("threads"), blas_kernels=g.stats.get("blas_kernels"), **motion_fields(g), **walk)
 
 
 def motion_fields(g) -> dict:
@@ -70,12 +69,6 @@ def motion_fields(g) -> dict:
     out["residual"] = float(vals.get("between-node dynamics", math.nan))
     out["energy_balance"] = float(vals.get("energy balance (rel)", math.nan))
     return out
-
-
-def restarted_count(g) -> int | None:
-    """Restarts of a run at the iteration cap (``GaitResult.stats["restarts"]``), None without them."""
-    log = g.stats.get("restarts")
-    return None if log is None else len(log) - 1
 
 
 def refined_count(g) -> int | None:

@@ -218,7 +218,7 @@ class Settings:
     slip_band: float | None = 1e-4
     refine: int = 2
     refine_tol: float = 1e-5
-    restarts_at_cap: int = 0   # 0 is how every store and gait before it was solved: fill_added_defaults relies on it
+    restarts_at_cap: int = 0   # fill_added_defaults reads a store without it as 0: keep 0 the default
     speed: float | None = None
     speed_tol: float = 0.0
     boundary: dict | None = None

@@ -2,7 +2,7 @@
 
     python benchmarks/prosthesis.py [--seeds 4] [--first-seed 0] [--workers 2] [--joint r_ankle]
         [--stiffness 400] [--damping 2] [--rest 0] [--d-min 1.0] [--speed V] [--walk STEPS]
-        [--cache DIR] [--out DIR]
+        [--set KEY=VALUE ...] [--restart-capped DIR] [--cache DIR] [--out DIR]
 
 Per seed, three gaits of ``load_robot("human")`` from the same seeded random guess:
 
@@ -24,6 +24,13 @@ converged gait is also walked STEPS steps in MuJoCo (``walk_test``, the default 
 passive joint is a spring-damper there) and its row gets ``walks``, ``sim_steps``, ``sim_reason``,
 ``sim_cot`` and the RMS tracking error per joint. Gaits are cached in --cache
 (default /tmp/amber_opt_prosthesis, with ``_speedV`` for --speed) so a second pass only reports.
+
+``--set KEY=VALUE`` passes NLP settings to every solve (cache and output named after them).
+``--restart-capped DIR`` takes the gaits of an earlier pass from DIR (its --cache) and solves
+each that stopped at the iteration cap once more from its point alone: the restart
+``Settings.restarts_at_cap=1`` makes after the same first solve (``tests/test_solve.py`` asserts
+the two agree), without solving the first 1500 iterations again. Iterations and time are summed;
+gaits that did not stop at the cap are reported as they are.
 """
 from __future__ import annotations
 
@@ -34,7 +41,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import header, single_thread_env  # noqa: E402
+from _common import header, parse_kv, single_thread_env  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 KINDS = ("symmetric", "two_step", "prosthesis")
@@ -43,17 +50,25 @@ KINDS = ("symmetric", "two_step", "prosthesis")
 WALL_TIME = 3600.0
 
 
-def solve_one(kind, seed, law, d_min, cache, speed=None, wall=WALL_TIME):
+def solve_one(kind, seed, law, d_min, cache, speed=None, wall=WALL_TIME, settings=None, restart_from=None):
     single_thread_env()
     from amber_opt import Flat, GaitResult, solve_gait
     from amber_opt.robots import load_robot
+    from amber_opt.solve import AT_THE_CAP
     path = Path(cache) / f"{kind}_{seed:03d}.npz"
     if path.exists() and GaitResult.load(path).status != "Maximum_WallTime_Exceeded":
         return kind, seed, str(path)  # (a run stopped by the clock is solved again)
     human = load_robot("human")
-    kw = dict(ipopt_options=dict(max_wall_time=wall))
+    kw = dict(ipopt_options=dict(max_wall_time=wall), **(settings or {}))
     if speed is not None:
         kw["speed"] = speed
+    first = None
+    if restart_from is not None:  # the restart at the cap, from the earlier pass's last point alone
+        first = GaitResult.load(Path(restart_from) / f"{kind}_{seed:03d}.npz")
+        if first.status != AT_THE_CAP:
+            first.save(path)
+            return kind, seed, str(path)
+        kw["initial_guess"] = first.x
     if kind == "symmetric":
         g = solve_gait(Flat(), seed=seed, robot=human, d_min=d_min, **kw)
     elif kind == "two_step":
@@ -61,6 +76,15 @@ def solve_one(kind, seed, law, d_min, cache, speed=None, wall=WALL_TIME):
     else:
         g = solve_gait(Flat(), seed=seed, robot=human, sequence="two_step", d_min=2 * d_min, passive=law, **kw)
     assert isinstance(g, GaitResult)
+    if first is not None:
+        g.iterations += first.iterations; g.solve_time += first.solve_time
+        g.seed = first.seed
+        g.settings["restarts_at_cap"] = 1  # what the two solves together are
+        g.stats["restarts"] = [dict(status=first.status, iterations=first.iterations, solve_time=first.solve_time,
+                                    cot=float(first.cot), max_violation=float(first.max_violation)),
+                               dict(status=g.status, iterations=g.iterations - first.iterations,
+                                    solve_time=g.solve_time - first.solve_time, cot=float(g.cot),
+                                    max_violation=float(g.max_violation))]
     g.save(path)
     return kind, seed, str(path)
 
@@ -137,25 +161,38 @@ def main(argv=None):
     p.add_argument("--speed", type=float, default=None, help="hold every gait's speed at V m/s (default: free)")
     p.add_argument("--walk", type=int, default=0, help="walk each converged gait STEPS steps in MuJoCo (default 0: off)")
     p.add_argument("--kinds", nargs="*", default=list(KINDS), choices=KINDS)
-    p.add_argument("--cache", default=None, help="default /tmp/amber_opt_prosthesis[_speedV]")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="NLP settings for every solve")
+    p.add_argument("--restart-capped", default=None, metavar="DIR",
+                   help="solve the gaits of DIR that stopped at the iteration cap again from their last point")
+    p.add_argument("--cache", default=None, help="default /tmp/amber_opt_prosthesis[_speedV][_KEY-VALUE...]")
     p.add_argument("--out", default=str(HERE / "results" / "prosthesis"))
     a = p.parse_args(argv)
+    settings = parse_kv(a.set)
+    tag = "".join(f"_{k}-{v}" for k, v in sorted(settings.items())) + ("_restart" if a.restart_capped else "")
+    if a.restart_capped and not Path(a.restart_capped).is_dir():
+        p.error(f"--restart-capped: no directory {a.restart_capped!r}")
     single_thread_env()
     print(header(), flush=True)
     law = prosthesis(a.joint, a.stiffness, a.damping, a.rest)
     print(f"passive {law}, d_min {a.d_min} per step, speed {a.speed or 'free'}, "
-          f"seeds {a.first_seed}..{a.first_seed + a.seeds - 1}", flush=True)
-    a.cache = a.cache or "/tmp/amber_opt_prosthesis" + ("" if a.speed is None else f"_speed{a.speed:g}")
+          f"seeds {a.first_seed}..{a.first_seed + a.seeds - 1}"
+          + (f", settings {settings}" if settings else "")
+          + (f", restarting the capped gaits of {a.restart_capped}" if a.restart_capped else ""), flush=True)
+    a.cache = a.cache or "/tmp/amber_opt_prosthesis" + ("" if a.speed is None else f"_speed{a.speed:g}") + tag
     Path(a.cache).mkdir(parents=True, exist_ok=True)
     out = Path(a.out); out.mkdir(parents=True, exist_ok=True)
     from amber_opt import GaitResult
     rows = []
     jobs = [(k, s) for s in range(a.first_seed, a.first_seed + a.seeds) for k in a.kinds]
     with ProcessPoolExecutor(a.workers) as ex:
-        futs = [ex.submit(solve_one, k, s, law, a.d_min, a.cache, a.speed) for k, s in jobs]
+        futs = [ex.submit(solve_one, k, s, law, a.d_min, a.cache, a.speed, WALL_TIME, settings, a.restart_capped)
+                for k, s in jobs]
         for f in as_completed(futs):
             kind, seed, path = f.result()
-            row = dict(kind=kind, seed=seed, **describe(GaitResult.load(path), a.walk))
+            g = GaitResult.load(path)
+            row = dict(kind=kind, seed=seed, **describe(g, a.walk))
+            if "restarts" in g.stats:
+                row["restarts"] = g.stats["restarts"]
             rows.append(row)
             if row["success"]:
                 st = row["steps"]
@@ -169,8 +206,9 @@ def main(argv=None):
             else:
                 print(f"{kind:<10} seed {seed}: {row['status']}", flush=True)
     rows.sort(key=lambda r: (r["seed"], KINDS.index(r["kind"])))
-    name = "prosthesis.json" if a.speed is None else f"prosthesis_speed{a.speed:g}.json"
-    (out / name).write_text(json.dumps(dict(law=law, d_min=a.d_min, speed=a.speed, rows=rows), indent=1))
+    name = ("prosthesis" if a.speed is None else f"prosthesis_speed{a.speed:g}") + tag + ".json"
+    (out / name).write_text(json.dumps(dict(law=law, d_min=a.d_min, speed=a.speed, settings=settings,
+                                            restart_capped=a.restart_capped, rows=rows), indent=1))
     print(f"wrote {out / name}")
 
 

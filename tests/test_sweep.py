@@ -118,6 +118,29 @@ def test_store_with_other_parameters_is_refused(tmp_path):
         sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST)
 
 
+def test_a_setting_added_since_a_record_reads_as_the_value_it_was_solved_at(monkeypatch):
+    """fill_added_defaults: a record lacking a setting matches a request at the value the record
+    was solved at (the default, or SOLVED_BEFORE_ADDED's entry when the default moved), not at
+    another value."""
+    from amber_opt.nlp import settings as S
+    cur = S.Settings().as_dict()
+    rec = {k: v for k, v in cur.items() if k not in ("speed", "restarts_at_cap")}
+    assert S.fill_added_defaults(dict(rec), cur) == cur            # both at the values solved before
+    assert "speed" not in S.fill_added_defaults(dict(rec), dict(cur, speed=0.5))
+    assert "restarts_at_cap" not in S.fill_added_defaults(dict(rec), dict(cur, restarts_at_cap=1))
+    # a default moved (here: restarts_at_cap to 1): a record without it was solved at 0, so a
+    # request at the new default differs and one at 0 is the same solve
+    import dataclasses
+
+    @dataclasses.dataclass
+    class Moved(S.Settings):
+        restarts_at_cap: int = 1
+    monkeypatch.setattr(S, "Settings", Moved)
+    assert S.Settings().restarts_at_cap == 1
+    assert "restarts_at_cap" not in S.fill_added_defaults(dict(rec), dict(cur, restarts_at_cap=1))
+    assert S.fill_added_defaults(dict(rec), dict(cur, restarts_at_cap=0))["restarts_at_cap"] == 0
+
+
 @pytest.mark.parametrize("kw,field", [(dict(n=0), "n"), (dict(seed=-1), "seed"), (dict(mu=-1), "mu"),
                                       (dict(nodes=(4, 5, 5, 3)), "nodes"), (dict(max_wall_time=0), "max_wall_time"),
                                       (dict(executor="pool"), "executor"), (dict(workers=0), "workers"),

@@ -218,7 +218,7 @@ class Settings:
     slip_band: float | None = 1e-4
     refine: int = 2
     refine_tol: float = 1e-5
-    restarts_at_cap: int = 0   # fill_added_defaults reads a store without it as 0: keep 0 the default
+    restarts_at_cap: int = 0   # records written before it were solved at 0: SOLVED_BEFORE_ADDED
     speed: float | None = None
     speed_tol: float = 0.0
     boundary: dict | None = None
@@ -386,13 +386,20 @@ class Settings:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
 
 
+#: the value that a store or gait written before a setting existed was solved at, for the settings
+#: whose default is not (or may not stay) that value; every other setting was added at its default.
+#: A default may change only with an entry here, so that earlier stores still read as what they are.
+SOLVED_BEFORE_ADDED: dict = {"restarts_at_cap": 0}
+
+
 def fill_added_defaults(recorded: dict, current: dict) -> dict:
     """``recorded`` (settings written out by an earlier version) completed by every setting of
-    ``current`` it lacks that ``current`` holds at its default: a setting added since leaves the
-    NLP as it was at its default, so it is no difference (sweep stores, warm starts). In place;
+    ``current`` it lacks that ``current`` holds at the value the record was solved at: its
+    default, or its ``SOLVED_BEFORE_ADDED`` entry. A setting added since at that value leaves the
+    NLP and the solve as they were, so it is no difference (sweep stores, warm starts). In place;
     returns ``recorded``."""
     defaults = Settings().as_dict()
     for k, v in current.items():
-        if k not in recorded and k in defaults and v == defaults[k]:
+        if k not in recorded and k in defaults and v == SOLVED_BEFORE_ADDED.get(k, defaults[k]):
             recorded[k] = v
     return recorded

@@ -44,7 +44,7 @@ def make_blocks(L, robot, s, masks, terrain, frame, seq, index1: bool) -> list:
     blocks = [Collocation(L)]                                                    # Eq. 3
     if s.velocity_defect_max is not None:                                        # Eq. 3 between nodes
         blocks.append(VelocityDefect(L, s.velocity_defect_max))
-    blocks += [Dynamics(L, mk, t, nvec),                                         # Eq. 4
+    blocks += [Dynamics(L, mk),                                                  # Eq. 4
                FrictionCone(L, s.mu),                                            # Eqs. 13-15
                ContactDistance(L, mk, ter),                                      # Eqs. 13-16
                ContactVelocity(L, mk, t, nvec),                                  # Eqs. 13-15

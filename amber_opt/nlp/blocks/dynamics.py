@@ -19,10 +19,9 @@ class Dynamics(Block):
 
     name, equation = "dynamics", "Eq. 4"
 
-    def __init__(self, L, masks, t, n):
+    def __init__(self, L, masks):
         self.L = L
         nv = L.nv
-        self.t, self.nrm = t, n
         self.masks = masks
         Mq, Mv, Ma, Mu, Ml = masks["dq"], masks["dv"], masks["da"], masks["du"], masks["dlam"]
         rr, cc = [], []

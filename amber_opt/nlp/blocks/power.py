@@ -127,7 +127,6 @@ class BetweenNodePower(Block):
             R = np.broadcast_to(base, (I, E, nu, 2, K))
             self.jr = R.ravel()
             self.jc = np.broadcast_to(C[:, :, :, None, :], (I, E, nu, 2, K)).ravel()
-        self._K = K
         if self.split:
             self.cl, self.cu = np.zeros(self.rows), np.zeros(self.rows)
         else:

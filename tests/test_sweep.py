@@ -118,6 +118,26 @@ def test_store_with_other_parameters_is_refused(tmp_path):
         sweep(Flat(), n=1, seed=0, store=store, workers=1, **FAST)
 
 
+def test_summary_quotes_the_cot_of_the_motion_of_verified_runs():
+    """A sweep's summary gives the COT of the motion over the verified runs only, beside the
+    NLP's COT over the converged ones."""
+    from amber_opt.experiments.sweep import SweepResult
+
+    def rec(i, cot, motion, verified, success=True):
+        return dict(index=i, seed=i, success=success, status="Solve_Succeeded" if success else "Maximum_Iterations_Exceeded",
+                    cot=cot, cot_motion=motion, verified=verified, step_time=1.0, speed=0.8, dt=[0.1, 0.03, 0.02, 1e-5],
+                    solve_time=60.0)
+    r = SweepResult(Flat(), {}, [rec(0, 0.08, 0.081, True), rec(1, 0.05, 0.30, False), rec(2, 0.09, 0.092, True),
+                                 rec(3, 0.07, 0.072, True), rec(4, float("nan"), None, None, success=False)])
+    text = r.summary()
+    assert "4/5 converged" in text and "COT min 0.0500" in text
+    assert "COT of the motion (verified runs): min 0.0720 / median 0.0810 / max 0.0920" in text
+    assert "verified: 3/4" in text
+    # a store written before the COT of the motion was recorded: no such line, no error
+    old = SweepResult(Flat(), {}, [dict(rec(0, 0.08, None, True))])
+    assert "of the motion" not in old.summary()
+
+
 def test_a_setting_added_since_a_record_reads_as_the_value_it_was_solved_at(monkeypatch):
     """fill_added_defaults: a record lacking a setting matches a request at the value the record
     was solved at (the default, or SOLVED_BEFORE_ADDED's entry when the default moved), not at

@@ -165,6 +165,10 @@ class SweepResult:
             lines.append(f"COT min {c.min():.4f} / median {np.median(c):.4f} / max {c.max():.4f}; best run "
                          f"{b['index']} (seed {b['seed']}): step time {b['step_time']:.3f} s, speed {b['speed']:.3f} m/s, "
                          f"dt [{', '.join(f'{d:.3g}' for d in b['dt'])}]")
+            cm = np.array([r["cot_motion"] for r in ok if r.get("verified") and r.get("cot_motion") is not None])
+            if cm.size:  # what a gait figure is quoted as: the COT of the motion, verified runs only
+                lines.append(f"COT of the motion (verified runs): min {cm.min():.4f} / median {np.median(cm):.4f} / "
+                             f"max {cm.max():.4f}")
             ts = np.array([r["solve_time"] for r in ok])
             lines.append(f"solve time of converged runs: median {np.median(ts):.1f} s, max {ts.max():.1f} s")
             ver = sum(1 for r in ok if r.get("verified"))

@@ -142,6 +142,12 @@ def solve_gait(terrain=None, seed: int = 0, nodes=(21, 21, 21, 5), initial_guess
 AT_THE_CAP = "Maximum_Iterations_Exceeded"
 
 
+def restart_entry(g: GaitResult) -> dict:
+    """One solve as ``stats["restarts"]`` logs it."""
+    return dict(status=g.status, iterations=g.iterations, solve_time=g.solve_time, cot=float(g.cot),
+                max_violation=float(g.max_violation))
+
+
 def _restart(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, scaling, progress, settings,
              sequence=None) -> tuple[GaitResult, GaitNLP]:
     """``Settings.restarts_at_cap``: while IPOPT stopped at its iteration cap, solve again from its
@@ -157,8 +163,7 @@ def _restart(g: GaitResult, nlp: GaitNLP, terrain, nodes, ipopt_options, robot, 
         return g, nlp
     log, its, tim, seed = [], 0, 0.0, g.seed
     while True:
-        log.append(dict(status=g.status, iterations=g.iterations, solve_time=g.solve_time, cot=float(g.cot),
-                        max_violation=float(g.max_violation)))
+        log.append(restart_entry(g))
         if g.status != AT_THE_CAP or len(log) > rounds:
             break
         its += g.iterations; tim += g.solve_time

@@ -54,7 +54,7 @@ def solve_one(kind, seed, law, d_min, cache, speed=None, wall=WALL_TIME, setting
     single_thread_env()
     from amber_opt import Flat, GaitResult, solve_gait
     from amber_opt.robots import load_robot
-    from amber_opt.solve import AT_THE_CAP
+    from amber_opt.solve import AT_THE_CAP, restart_entry
     path = Path(cache) / f"{kind}_{seed:03d}.npz"
     if path.exists() and GaitResult.load(path).status != "Maximum_WallTime_Exceeded":
         return kind, seed, str(path)  # (a run stopped by the clock is solved again)
@@ -76,15 +76,11 @@ def solve_one(kind, seed, law, d_min, cache, speed=None, wall=WALL_TIME, setting
     else:
         g = solve_gait(Flat(), seed=seed, robot=human, sequence="two_step", d_min=2 * d_min, passive=law, **kw)
     assert isinstance(g, GaitResult)
-    if first is not None:
+    if first is not None:  # the two solves logged and summed as solve_gait's restart does
+        g.stats["restarts"] = [restart_entry(first), restart_entry(g)]
         g.iterations += first.iterations; g.solve_time += first.solve_time
         g.seed = first.seed
         g.settings["restarts_at_cap"] = 1  # what the two solves together are
-        g.stats["restarts"] = [dict(status=first.status, iterations=first.iterations, solve_time=first.solve_time,
-                                    cot=float(first.cot), max_violation=float(first.max_violation)),
-                               dict(status=g.status, iterations=g.iterations - first.iterations,
-                                    solve_time=g.solve_time - first.solve_time, cot=float(g.cot),
-                                    max_violation=float(g.max_violation))]
     g.save(path)
     return kind, seed, str(path)
 
